@@ -9,15 +9,15 @@
   Load in PyBullet with flags=URDF_USE_INERTIA_FROM_FILE (and without URDF_MERGE_FIXED_LINKS).
 -->
 <robot name="humanoid_caretaker">
-  <material name="body"><color rgba="0.55 0.57 0.62 1"/></material>
-  <material name="skin"><color rgba="0.93 0.74 0.6 1"/></material>
-  <material name="eye_white"><color rgba="0.97 0.97 0.97 1"/></material>
-  <material name="pupil"><color rgba="0.05 0.05 0.08 1"/></material>
+  <material name="body"><color rgba="0.55 0.57 0.62 1.0"/></material>
+  <material name="skin"><color rgba="0.93 0.74 0.6 1.0"/></material>
+  <material name="eye_white"><color rgba="0.97 0.97 0.97 1.0"/></material>
+  <material name="pupil"><color rgba="0.05 0.05 0.08 1.0"/></material>
   <link name="pelvis">
     <inertial>
       <origin xyz="0 0 0.025" rpy="0 0 0"/>
-      <mass value="11"/>
-      <inertia ixx="0.103125" ixy="0" ixz="0" iyy="0.05729166667" iyz="0" izz="0.1191666667"/>
+      <mass value="11.0"/>
+      <inertia ixx="0.10312499999999998" ixy="0" ixz="0" iyy="0.057291666666666664" iyz="0" izz="0.11916666666666667"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.025" rpy="0 0 0"/>
@@ -46,8 +46,8 @@
   <link name="torso">
     <inertial>
       <origin xyz="0 0 0.24" rpy="0 0 0"/>
-      <mass value="25"/>
-      <inertia ixx="0.6166666667" ixy="0" ixz="0" iyy="0.5041666667" iyz="0" izz="0.3141666667"/>
+      <mass value="25.0"/>
+      <inertia ixx="0.6166666666666667" ixy="0" ixz="0" iyy="0.5041666666666667" iyz="0" izz="0.31416666666666665"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.24" rpy="0 0 0"/>
@@ -76,7 +76,7 @@
   <link name="head">
     <inertial>
       <origin xyz="0.01 0 0.12" rpy="0 0 0"/>
-      <mass value="5"/>
+      <mass value="5.0"/>
       <inertia ixx="0.01805" ixy="0" ixz="0" iyy="0.01805" iyz="0" izz="0.01805"/>
     </inertial>
     <visual>
@@ -121,7 +121,7 @@
     <inertial>
       <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="5.408e-09" ixy="0" ixz="0" iyy="5.408e-09" iyz="0" izz="5.408e-09"/>
+      <inertia ixx="5.4079999999999995e-09" ixy="0" ixz="0" iyy="5.4079999999999995e-09" iyz="0" izz="5.4079999999999995e-09"/>
     </inertial>
     <visual>
       <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
@@ -152,7 +152,7 @@
     <inertial>
       <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="5.408e-09" ixy="0" ixz="0" iyy="5.408e-09" iyz="0" izz="5.408e-09"/>
+      <inertia ixx="5.4079999999999995e-09" ixy="0" ixz="0" iyy="5.4079999999999995e-09" iyz="0" izz="5.4079999999999995e-09"/>
     </inertial>
     <visual>
       <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
@@ -177,7 +177,7 @@
   <link name="left_upper_arm">
     <inertial>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <mass value="2"/>
+      <mass value="2.0"/>
       <inertia ixx="0.0160125" ixy="0" ixz="0" iyy="0.0160125" iyz="0" izz="0.002025"/>
     </inertial>
     <visual>
@@ -199,7 +199,7 @@
     <inertial>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
       <mass value="1.3"/>
-      <inertia ixx="0.007240133333" ixy="0" ixz="0" iyy="0.007240133333" iyz="0" izz="0.0009386"/>
+      <inertia ixx="0.007240133333333333" ixy="0" ixz="0" iyy="0.007240133333333333" iyz="0" izz="0.0009385999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
@@ -215,24 +215,24 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="8e-06" ixy="0" ixz="0" iyy="8e-06" iyz="0" izz="8e-06"/>
+      <inertia ixx="8.000000000000001e-06" ixy="0" ixz="0" iyy="8.000000000000001e-06" iyz="0" izz="8.000000000000001e-06"/>
     </inertial>
   </link>
   <link name="left_wrist_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="8e-06" ixy="0" ixz="0" iyy="8e-06" iyz="0" izz="8e-06"/>
+      <inertia ixx="8.000000000000001e-06" ixy="0" ixz="0" iyy="8.000000000000001e-06" iyz="0" izz="8.000000000000001e-06"/>
     </inertial>
   </link>
   <link name="left_hand">
     <inertial>
-      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.09999999999999999" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0.0013875" ixy="0" ixz="0" iyy="0.001651041667" iyz="0" izz="0.0003385416667"/>
+      <inertia ixx="0.0013874999999999998" ixy="0" ixz="0" iyy="0.0016510416666666665" iyz="0" izz="0.00033854166666666673"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060000000000000005" rpy="0 0 0"/>
       <geometry><box size="0.085 0.03 0.1"/></geometry>
       <material name="skin"/>
     </visual>
@@ -242,12 +242,12 @@
       <material name="skin"/>
     </visual>
     <visual>
-      <origin xyz="0.0535 -0.006 -0.07" rpy="0 0 0"/>
+      <origin xyz="0.053500000000000006 -0.006 -0.06999999999999999" rpy="0 0 0"/>
       <geometry><box size="0.022 0.022 0.06"/></geometry>
       <material name="skin"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060000000000000005" rpy="0 0 0"/>
       <geometry><box size="0.085 0.03 0.1"/></geometry>
     </collision>
     <collision>
@@ -255,7 +255,7 @@
       <geometry><box size="0.0799 0.0225 0.08"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.0535 -0.006 -0.07" rpy="0 0 0"/>
+      <origin xyz="0.053500000000000006 -0.006 -0.06999999999999999" rpy="0 0 0"/>
       <geometry><box size="0.022 0.022 0.06"/></geometry>
     </collision>
   </link>
@@ -263,7 +263,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.001"/>
-      <inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/>
+      <inertia ixx="1.0000000000000002e-08" ixy="0" ixz="0" iyy="1.0000000000000002e-08" iyz="0" izz="1.0000000000000002e-08"/>
     </inertial>
   </link>
   <link name="right_shoulder_pitch_link">
@@ -283,7 +283,7 @@
   <link name="right_upper_arm">
     <inertial>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <mass value="2"/>
+      <mass value="2.0"/>
       <inertia ixx="0.0160125" ixy="0" ixz="0" iyy="0.0160125" iyz="0" izz="0.002025"/>
     </inertial>
     <visual>
@@ -305,7 +305,7 @@
     <inertial>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
       <mass value="1.3"/>
-      <inertia ixx="0.007240133333" ixy="0" ixz="0" iyy="0.007240133333" iyz="0" izz="0.0009386"/>
+      <inertia ixx="0.007240133333333333" ixy="0" ixz="0" iyy="0.007240133333333333" iyz="0" izz="0.0009385999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
@@ -321,24 +321,24 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="8e-06" ixy="0" ixz="0" iyy="8e-06" iyz="0" izz="8e-06"/>
+      <inertia ixx="8.000000000000001e-06" ixy="0" ixz="0" iyy="8.000000000000001e-06" iyz="0" izz="8.000000000000001e-06"/>
     </inertial>
   </link>
   <link name="right_wrist_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="8e-06" ixy="0" ixz="0" iyy="8e-06" iyz="0" izz="8e-06"/>
+      <inertia ixx="8.000000000000001e-06" ixy="0" ixz="0" iyy="8.000000000000001e-06" iyz="0" izz="8.000000000000001e-06"/>
     </inertial>
   </link>
   <link name="right_hand">
     <inertial>
-      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.09999999999999999" rpy="0 0 0"/>
       <mass value="0.5"/>
-      <inertia ixx="0.0013875" ixy="0" ixz="0" iyy="0.001651041667" iyz="0" izz="0.0003385416667"/>
+      <inertia ixx="0.0013874999999999998" ixy="0" ixz="0" iyy="0.0016510416666666665" iyz="0" izz="0.00033854166666666673"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060000000000000005" rpy="0 0 0"/>
       <geometry><box size="0.085 0.03 0.1"/></geometry>
       <material name="skin"/>
     </visual>
@@ -348,12 +348,12 @@
       <material name="skin"/>
     </visual>
     <visual>
-      <origin xyz="0.0535 0.006 -0.07" rpy="0 0 0"/>
+      <origin xyz="0.053500000000000006 0.006 -0.06999999999999999" rpy="0 0 0"/>
       <geometry><box size="0.022 0.022 0.06"/></geometry>
       <material name="skin"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060000000000000005" rpy="0 0 0"/>
       <geometry><box size="0.085 0.03 0.1"/></geometry>
     </collision>
     <collision>
@@ -361,7 +361,7 @@
       <geometry><box size="0.0799 0.0225 0.08"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.0535 0.006 -0.07" rpy="0 0 0"/>
+      <origin xyz="0.053500000000000006 0.006 -0.06999999999999999" rpy="0 0 0"/>
       <geometry><box size="0.022 0.022 0.06"/></geometry>
     </collision>
   </link>
@@ -369,14 +369,14 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.001"/>
-      <inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/>
+      <inertia ixx="1.0000000000000002e-08" ixy="0" ixz="0" iyy="1.0000000000000002e-08" iyz="0" izz="1.0000000000000002e-08"/>
     </inertial>
   </link>
   <link name="left_thigh">
     <inertial>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
-      <mass value="8"/>
-      <inertia ixx="0.1164666667" ixy="0" ixz="0" iyy="0.1164666667" iyz="0" izz="0.0196"/>
+      <mass value="8.0"/>
+      <inertia ixx="0.11646666666666668" ixy="0" ixz="0" iyy="0.11646666666666668" iyz="0" izz="0.019600000000000003"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -407,8 +407,8 @@
   <link name="left_foot">
     <inertial>
       <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
-      <mass value="1"/>
-      <inertia ixx="0.0008833333333" ixy="0" ixz="0" iyy="0.005008333333" iyz="0" izz="0.005475"/>
+      <mass value="1.0"/>
+      <inertia ixx="0.0008833333333333333" ixy="0" ixz="0" iyy="0.005008333333333333" iyz="0" izz="0.005474999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
@@ -423,8 +423,8 @@
   <link name="right_thigh">
     <inertial>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
-      <mass value="8"/>
-      <inertia ixx="0.1164666667" ixy="0" ixz="0" iyy="0.1164666667" iyz="0" izz="0.0196"/>
+      <mass value="8.0"/>
+      <inertia ixx="0.11646666666666668" ixy="0" ixz="0" iyy="0.11646666666666668" iyz="0" izz="0.019600000000000003"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -455,8 +455,8 @@
   <link name="right_foot">
     <inertial>
       <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
-      <mass value="1"/>
-      <inertia ixx="0.0008833333333" ixy="0" ixz="0" iyy="0.005008333333" iyz="0" izz="0.005475"/>
+      <mass value="1.0"/>
+      <inertia ixx="0.0008833333333333333" ixy="0" ixz="0" iyy="0.005008333333333333" iyz="0" izz="0.005474999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
@@ -472,240 +472,240 @@
     <parent link="pelvis"/>
     <child link="torso_yaw_link"/>
     <origin xyz="0 0 0.1" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.8" upper="0.8" effort="150" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.8" upper="0.8" effort="150.0" velocity="2.0"/>
     <dynamics damping="1.5" friction="0"/>
   </joint>
   <joint name="torso_pitch" type="revolute">
     <parent link="torso_yaw_link"/>
     <child link="torso_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.3" upper="1" effort="200" velocity="2"/>
-    <dynamics damping="2" friction="0"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.3" upper="1.0" effort="200.0" velocity="2.0"/>
+    <dynamics damping="2.0" friction="0"/>
   </joint>
   <joint name="torso_roll" type="revolute">
     <parent link="torso_pitch_link"/>
     <child link="torso"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.5" upper="0.5" effort="150" velocity="2"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="150.0" velocity="2.0"/>
     <dynamics damping="1.5" friction="0"/>
   </joint>
   <joint name="neck_yaw" type="revolute">
     <parent link="torso"/>
     <child link="neck_yaw_link"/>
     <origin xyz="0 0 0.48" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.3" upper="1.3" effort="30" velocity="4"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.3" upper="1.3" effort="30.0" velocity="4.0"/>
     <dynamics damping="0.3" friction="0"/>
   </joint>
   <joint name="neck_pitch" type="revolute">
     <parent link="neck_yaw_link"/>
     <child link="neck_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="0.9" effort="30" velocity="4"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.6" upper="0.9" effort="30.0" velocity="4.0"/>
     <dynamics damping="0.3" friction="0"/>
   </joint>
   <joint name="neck_roll" type="revolute">
     <parent link="neck_pitch_link"/>
     <child link="head"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.6" effort="30" velocity="4"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-0.6" upper="0.6" effort="30.0" velocity="4.0"/>
     <dynamics damping="0.3" friction="0"/>
   </joint>
   <joint name="left_eye_pan" type="revolute">
     <parent link="head"/>
     <child link="left_eye_pan_link"/>
     <origin xyz="0.105 0.032 0.125" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.7" upper="0.7" effort="2" velocity="10"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.7" upper="0.7" effort="2.0" velocity="10.0"/>
     <dynamics damping="0.02" friction="0"/>
   </joint>
   <joint name="left_eye_tilt" type="revolute">
     <parent link="left_eye_pan_link"/>
     <child link="left_eye"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="0.6" effort="2" velocity="10"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.6" upper="0.6" effort="2.0" velocity="10.0"/>
     <dynamics damping="0.02" friction="0"/>
   </joint>
   <joint name="right_eye_pan" type="revolute">
     <parent link="head"/>
     <child link="right_eye_pan_link"/>
     <origin xyz="0.105 -0.032 0.125" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.7" upper="0.7" effort="2" velocity="10"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.7" upper="0.7" effort="2.0" velocity="10.0"/>
     <dynamics damping="0.02" friction="0"/>
   </joint>
   <joint name="right_eye_tilt" type="revolute">
     <parent link="right_eye_pan_link"/>
     <child link="right_eye"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="0.6" effort="2" velocity="10"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.6" upper="0.6" effort="2.0" velocity="10.0"/>
     <dynamics damping="0.02" friction="0"/>
   </joint>
   <joint name="left_shoulder_pitch" type="revolute">
     <parent link="torso"/>
     <child link="left_shoulder_pitch_link"/>
     <origin xyz="0 0.2 0.4" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-3" upper="1" effort="80" velocity="4"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-3.0" upper="1.0" effort="80.0" velocity="4.0"/>
     <dynamics damping="0.8" friction="0"/>
   </joint>
   <joint name="left_shoulder_roll" type="revolute">
     <parent link="left_shoulder_pitch_link"/>
     <child link="left_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.5" upper="2.8" effort="80" velocity="4"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-0.5" upper="2.8" effort="80.0" velocity="4.0"/>
     <dynamics damping="0.8" friction="0"/>
   </joint>
   <joint name="left_shoulder_yaw" type="revolute">
     <parent link="left_shoulder_roll_link"/>
     <child link="left_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="40" velocity="5"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.5" upper="1.5" effort="40.0" velocity="5.0"/>
     <dynamics damping="0.4" friction="0"/>
   </joint>
   <joint name="left_elbow" type="revolute">
     <parent link="left_upper_arm"/>
     <child link="left_forearm"/>
     <origin xyz="0 0 -0.3" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.6" upper="0" effort="50" velocity="5"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.6" upper="0" effort="50.0" velocity="5.0"/>
     <dynamics damping="0.5" friction="0"/>
   </joint>
   <joint name="left_wrist_yaw" type="revolute">
     <parent link="left_forearm"/>
     <child link="left_wrist_yaw_link"/>
     <origin xyz="0 0 -0.25" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.6" upper="1.6" effort="15" velocity="6"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.6" upper="1.6" effort="15.0" velocity="6.0"/>
     <dynamics damping="0.15" friction="0"/>
   </joint>
   <joint name="left_wrist_pitch" type="revolute">
     <parent link="left_wrist_yaw_link"/>
     <child link="left_wrist_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="15" velocity="6"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="15.0" velocity="6.0"/>
     <dynamics damping="0.15" friction="0"/>
   </joint>
   <joint name="left_wrist_roll" type="revolute">
     <parent link="left_wrist_pitch_link"/>
     <child link="left_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-1.2" upper="1.2" effort="15" velocity="6"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-1.2" upper="1.2" effort="15.0" velocity="6.0"/>
     <dynamics damping="0.15" friction="0"/>
   </joint>
   <joint name="right_shoulder_pitch" type="revolute">
     <parent link="torso"/>
     <child link="right_shoulder_pitch_link"/>
     <origin xyz="0 -0.2 0.4" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-3" upper="1" effort="80" velocity="4"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-3.0" upper="1.0" effort="80.0" velocity="4.0"/>
     <dynamics damping="0.8" friction="0"/>
   </joint>
   <joint name="right_shoulder_roll" type="revolute">
     <parent link="right_shoulder_pitch_link"/>
     <child link="right_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-2.8" upper="0.5" effort="80" velocity="4"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-2.8" upper="0.5" effort="80.0" velocity="4.0"/>
     <dynamics damping="0.8" friction="0"/>
   </joint>
   <joint name="right_shoulder_yaw" type="revolute">
     <parent link="right_shoulder_roll_link"/>
     <child link="right_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="40" velocity="5"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.5" upper="1.5" effort="40.0" velocity="5.0"/>
     <dynamics damping="0.4" friction="0"/>
   </joint>
   <joint name="right_elbow" type="revolute">
     <parent link="right_upper_arm"/>
     <child link="right_forearm"/>
     <origin xyz="0 0 -0.3" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.6" upper="0" effort="50" velocity="5"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.6" upper="0" effort="50.0" velocity="5.0"/>
     <dynamics damping="0.5" friction="0"/>
   </joint>
   <joint name="right_wrist_yaw" type="revolute">
     <parent link="right_forearm"/>
     <child link="right_wrist_yaw_link"/>
     <origin xyz="0 0 -0.25" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.6" upper="1.6" effort="15" velocity="6"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.6" upper="1.6" effort="15.0" velocity="6.0"/>
     <dynamics damping="0.15" friction="0"/>
   </joint>
   <joint name="right_wrist_pitch" type="revolute">
     <parent link="right_wrist_yaw_link"/>
     <child link="right_wrist_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="15" velocity="6"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="15.0" velocity="6.0"/>
     <dynamics damping="0.15" friction="0"/>
   </joint>
   <joint name="right_wrist_roll" type="revolute">
     <parent link="right_wrist_pitch_link"/>
     <child link="right_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-1.2" upper="1.2" effort="15" velocity="6"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-1.2" upper="1.2" effort="15.0" velocity="6.0"/>
     <dynamics damping="0.15" friction="0"/>
   </joint>
   <joint name="left_hip_pitch" type="revolute">
     <parent link="pelvis"/>
     <child link="left_thigh"/>
     <origin xyz="0 0.09 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2" upper="0.5" effort="200" velocity="3"/>
-    <dynamics damping="2" friction="0"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.0" upper="0.5" effort="200.0" velocity="3.0"/>
+    <dynamics damping="2.0" friction="0"/>
   </joint>
   <joint name="left_knee" type="revolute">
     <parent link="left_thigh"/>
     <child link="left_shank"/>
     <origin xyz="0 0 -0.4" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.4" effort="150" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="0" upper="2.4" effort="150.0" velocity="3.0"/>
     <dynamics damping="1.5" friction="0"/>
   </joint>
   <joint name="left_ankle" type="revolute">
     <parent link="left_shank"/>
     <child link="left_foot"/>
     <origin xyz="0 0 -0.42" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="80" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="80.0" velocity="3.0"/>
     <dynamics damping="0.8" friction="0"/>
   </joint>
   <joint name="right_hip_pitch" type="revolute">
     <parent link="pelvis"/>
     <child link="right_thigh"/>
     <origin xyz="0 -0.09 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2" upper="0.5" effort="200" velocity="3"/>
-    <dynamics damping="2" friction="0"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.0" upper="0.5" effort="200.0" velocity="3.0"/>
+    <dynamics damping="2.0" friction="0"/>
   </joint>
   <joint name="right_knee" type="revolute">
     <parent link="right_thigh"/>
     <child link="right_shank"/>
     <origin xyz="0 0 -0.4" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.4" effort="150" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="0" upper="2.4" effort="150.0" velocity="3.0"/>
     <dynamics damping="1.5" friction="0"/>
   </joint>
   <joint name="right_ankle" type="revolute">
     <parent link="right_shank"/>
     <child link="right_foot"/>
     <origin xyz="0 0 -0.42" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="80" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="80.0" velocity="3.0"/>
     <dynamics damping="0.8" friction="0"/>
   </joint>
   <joint name="left_pupil_joint" type="fixed">
@@ -721,11 +721,11 @@
   <joint name="left_palm_joint" type="fixed">
     <parent link="left_hand"/>
     <child link="left_palm"/>
-    <origin xyz="0 -0.015 -0.06" rpy="3.141592654 0 -1.570796327"/>
+    <origin xyz="0 -0.015 -0.060000000000000005" rpy="3.141592653589793 0 -1.5707963267948966"/>
   </joint>
   <joint name="right_palm_joint" type="fixed">
     <parent link="right_hand"/>
     <child link="right_palm"/>
-    <origin xyz="0 0.015 -0.06" rpy="3.141592654 0 1.570796327"/>
+    <origin xyz="0 0.015 -0.060000000000000005" rpy="3.141592653589793 0 1.5707963267948966"/>
   </joint>
 </robot>

@@ -9,15 +9,15 @@
   Load in PyBullet with flags=URDF_USE_INERTIA_FROM_FILE (and without URDF_MERGE_FIXED_LINKS).
 -->
 <robot name="humanoid_child">
-  <material name="body"><color rgba="0.55 0.57 0.62 1"/></material>
-  <material name="skin"><color rgba="0.93 0.74 0.6 1"/></material>
-  <material name="eye_white"><color rgba="0.97 0.97 0.97 1"/></material>
-  <material name="pupil"><color rgba="0.05 0.05 0.08 1"/></material>
+  <material name="body"><color rgba="0.55 0.57 0.62 1.0"/></material>
+  <material name="skin"><color rgba="0.93 0.74 0.6 1.0"/></material>
+  <material name="eye_white"><color rgba="0.97 0.97 0.97 1.0"/></material>
+  <material name="pupil"><color rgba="0.05 0.05 0.08 1.0"/></material>
   <link name="pelvis">
     <inertial>
       <origin xyz="0 0 0.015" rpy="0 0 0"/>
-      <mass value="2.376"/>
-      <inertia ixx="0.008019" ixy="0" ixz="0" iyy="0.004455" iyz="0" izz="0.0092664"/>
+      <mass value="2.3759999999999994"/>
+      <inertia ixx="0.008018999999999997" ixy="0" ixz="0" iyy="0.004454999999999999" iyz="0" izz="0.009266399999999998"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.015" rpy="0 0 0"/>
@@ -32,22 +32,22 @@
   <link name="torso_yaw_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="torso_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="torso">
     <inertial>
       <origin xyz="0 0 0.144" rpy="0 0 0"/>
-      <mass value="5.4"/>
-      <inertia ixx="0.047952" ixy="0" ixz="0" iyy="0.039204" iyz="0" izz="0.0244296"/>
+      <mass value="5.3999999999999995"/>
+      <inertia ixx="0.047952" ixy="0" ixz="0" iyy="0.039203999999999996" iyz="0" izz="0.0244296"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.144" rpy="0 0 0"/>
@@ -62,26 +62,26 @@
   <link name="neck_yaw_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="neck_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="head">
     <inertial>
       <origin xyz="0.006 0 0.072" rpy="0 0 0"/>
-      <mass value="1.08"/>
-      <inertia ixx="0.001403568" ixy="0" ixz="0" iyy="0.001403568" iyz="0" izz="0.001403568"/>
+      <mass value="1.0799999999999998"/>
+      <inertia ixx="0.0014035679999999996" ixy="0" ixz="0" iyy="0.0014035679999999996" iyz="0" izz="0.0014035679999999996"/>
     </inertial>
     <visual>
       <origin xyz="0.006 0 0.072" rpy="0 0 0"/>
-      <geometry><sphere radius="0.057"/></geometry>
+      <geometry><sphere radius="0.056999999999999995"/></geometry>
       <material name="skin"/>
     </visual>
     <visual>
@@ -91,7 +91,7 @@
     </visual>
     <collision>
       <origin xyz="0.006 0 0.072" rpy="0 0 0"/>
-      <geometry><sphere radius="0.057"/></geometry>
+      <geometry><sphere radius="0.056999999999999995"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0 0.006" rpy="0 0 0"/>
@@ -101,15 +101,15 @@
   <link name="left_eye_pan_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.00108"/>
-      <inertia ixx="2.628288e-08" ixy="0" ixz="0" iyy="2.628288e-08" iyz="0" izz="2.628288e-08"/>
+      <mass value="0.0010799999999999998"/>
+      <inertia ixx="2.6282879999999996e-08" ixy="0" ixz="0" iyy="2.6282879999999996e-08" iyz="0" izz="2.6282879999999996e-08"/>
     </inertial>
   </link>
   <link name="left_eye">
     <inertial>
       <origin xyz="-0.009 0 0" rpy="0 0 0"/>
-      <mass value="0.00216"/>
-      <inertia ixx="5.256576e-08" ixy="0" ixz="0" iyy="5.256576e-08" iyz="0" izz="5.256576e-08"/>
+      <mass value="0.0021599999999999996"/>
+      <inertia ixx="5.256575999999999e-08" ixy="0" ixz="0" iyy="5.256575999999999e-08" iyz="0" izz="5.256575999999999e-08"/>
     </inertial>
     <visual>
       <origin xyz="-0.009 0 0" rpy="0 0 0"/>
@@ -120,8 +120,8 @@
   <link name="left_pupil">
     <inertial>
       <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
-      <mass value="0.000108"/>
-      <inertia ixx="4.2052608e-10" ixy="0" ixz="0" iyy="4.2052608e-10" iyz="0" izz="4.2052608e-10"/>
+      <mass value="0.00010799999999999998"/>
+      <inertia ixx="4.205260799999999e-10" ixy="0" ixz="0" iyy="4.205260799999999e-10" iyz="0" izz="4.205260799999999e-10"/>
     </inertial>
     <visual>
       <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
@@ -132,15 +132,15 @@
   <link name="right_eye_pan_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.00108"/>
-      <inertia ixx="2.628288e-08" ixy="0" ixz="0" iyy="2.628288e-08" iyz="0" izz="2.628288e-08"/>
+      <mass value="0.0010799999999999998"/>
+      <inertia ixx="2.6282879999999996e-08" ixy="0" ixz="0" iyy="2.6282879999999996e-08" iyz="0" izz="2.6282879999999996e-08"/>
     </inertial>
   </link>
   <link name="right_eye">
     <inertial>
       <origin xyz="-0.009 0 0" rpy="0 0 0"/>
-      <mass value="0.00216"/>
-      <inertia ixx="5.256576e-08" ixy="0" ixz="0" iyy="5.256576e-08" iyz="0" izz="5.256576e-08"/>
+      <mass value="0.0021599999999999996"/>
+      <inertia ixx="5.256575999999999e-08" ixy="0" ixz="0" iyy="5.256575999999999e-08" iyz="0" izz="5.256575999999999e-08"/>
     </inertial>
     <visual>
       <origin xyz="-0.009 0 0" rpy="0 0 0"/>
@@ -151,8 +151,8 @@
   <link name="right_pupil">
     <inertial>
       <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
-      <mass value="0.000108"/>
-      <inertia ixx="4.2052608e-10" ixy="0" ixz="0" iyy="4.2052608e-10" iyz="0" izz="4.2052608e-10"/>
+      <mass value="0.00010799999999999998"/>
+      <inertia ixx="4.205260799999999e-10" ixy="0" ixz="0" iyy="4.205260799999999e-10" iyz="0" izz="4.205260799999999e-10"/>
     </inertial>
     <visual>
       <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
@@ -163,22 +163,22 @@
   <link name="left_shoulder_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="left_shoulder_roll_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="left_upper_arm">
     <inertial>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <mass value="0.432"/>
-      <inertia ixx="0.001245132" ixy="0" ixz="0" iyy="0.001245132" iyz="0" izz="0.000157464"/>
+      <mass value="0.43199999999999994"/>
+      <inertia ixx="0.0012451319999999997" ixy="0" ixz="0" iyy="0.0012451319999999997" iyz="0" izz="0.00015746399999999998"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
@@ -199,92 +199,92 @@
     <inertial>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
       <mass value="0.2808"/>
-      <inertia ixx="0.000562992768" ixy="0" ixz="0" iyy="0.000562992768" iyz="0" izz="7.2985536e-05"/>
+      <inertia ixx="0.0005629927679999999" ixy="0" ixz="0" iyy="0.0005629927679999999" iyz="0" izz="7.298553599999998e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0228" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.022799999999999997" length="0.15"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0228" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.022799999999999997" length="0.15"/></geometry>
     </collision>
   </link>
   <link name="left_wrist_yaw_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0108"/>
+      <mass value="0.010799999999999999"/>
       <inertia ixx="6.2208e-07" ixy="0" ixz="0" iyy="6.2208e-07" iyz="0" izz="6.2208e-07"/>
     </inertial>
   </link>
   <link name="left_wrist_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0108"/>
+      <mass value="0.010799999999999999"/>
       <inertia ixx="6.2208e-07" ixy="0" ixz="0" iyy="6.2208e-07" iyz="0" izz="6.2208e-07"/>
     </inertial>
   </link>
   <link name="left_hand">
     <inertial>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
-      <mass value="0.108"/>
-      <inertia ixx="0.000107892" ixy="0" ixz="0" iyy="0.000128385" iyz="0" izz="2.6325e-05"/>
+      <origin xyz="0 0 -0.05999999999999999" rpy="0 0 0"/>
+      <mass value="0.10799999999999998"/>
+      <inertia ixx="0.00010789199999999998" ixy="0" ixz="0" iyy="0.00012838499999999998" iyz="0" izz="2.6325000000000003e-05"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.036" rpy="0 0 0"/>
-      <geometry><box size="0.051 0.018 0.06"/></geometry>
+      <origin xyz="0 0 -0.036000000000000004" rpy="0 0 0"/>
+      <geometry><box size="0.051000000000000004 0.018 0.06"/></geometry>
       <material name="skin"/>
     </visual>
     <visual>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><box size="0.04794 0.0135 0.048"/></geometry>
+      <geometry><box size="0.047939999999999997 0.0135 0.048"/></geometry>
       <material name="skin"/>
     </visual>
     <visual>
-      <origin xyz="0.0321 -0.0036 -0.042" rpy="0 0 0"/>
-      <geometry><box size="0.0132 0.0132 0.036"/></geometry>
+      <origin xyz="0.032100000000000004 -0.0036 -0.041999999999999996" rpy="0 0 0"/>
+      <geometry><box size="0.013199999999999998 0.013199999999999998 0.036"/></geometry>
       <material name="skin"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.036" rpy="0 0 0"/>
-      <geometry><box size="0.051 0.018 0.06"/></geometry>
+      <origin xyz="0 0 -0.036000000000000004" rpy="0 0 0"/>
+      <geometry><box size="0.051000000000000004 0.018 0.06"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><box size="0.04794 0.0135 0.048"/></geometry>
+      <geometry><box size="0.047939999999999997 0.0135 0.048"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.0321 -0.0036 -0.042" rpy="0 0 0"/>
-      <geometry><box size="0.0132 0.0132 0.036"/></geometry>
+      <origin xyz="0.032100000000000004 -0.0036 -0.041999999999999996" rpy="0 0 0"/>
+      <geometry><box size="0.013199999999999998 0.013199999999999998 0.036"/></geometry>
     </collision>
   </link>
   <link name="left_palm">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.000216"/>
-      <inertia ixx="7.776e-10" ixy="0" ixz="0" iyy="7.776e-10" iyz="0" izz="7.776e-10"/>
+      <mass value="0.00021599999999999996"/>
+      <inertia ixx="7.775999999999999e-10" ixy="0" ixz="0" iyy="7.775999999999999e-10" iyz="0" izz="7.775999999999999e-10"/>
     </inertial>
   </link>
   <link name="right_shoulder_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="right_shoulder_roll_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0216"/>
+      <mass value="0.021599999999999998"/>
       <inertia ixx="2.79936e-06" ixy="0" ixz="0" iyy="2.79936e-06" iyz="0" izz="2.79936e-06"/>
     </inertial>
   </link>
   <link name="right_upper_arm">
     <inertial>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <mass value="0.432"/>
-      <inertia ixx="0.001245132" ixy="0" ixz="0" iyy="0.001245132" iyz="0" izz="0.000157464"/>
+      <mass value="0.43199999999999994"/>
+      <inertia ixx="0.0012451319999999997" ixy="0" ixz="0" iyy="0.0012451319999999997" iyz="0" izz="0.00015746399999999998"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
@@ -305,78 +305,78 @@
     <inertial>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
       <mass value="0.2808"/>
-      <inertia ixx="0.000562992768" ixy="0" ixz="0" iyy="0.000562992768" iyz="0" izz="7.2985536e-05"/>
+      <inertia ixx="0.0005629927679999999" ixy="0" ixz="0" iyy="0.0005629927679999999" iyz="0" izz="7.298553599999998e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0228" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.022799999999999997" length="0.15"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0228" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.022799999999999997" length="0.15"/></geometry>
     </collision>
   </link>
   <link name="right_wrist_yaw_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0108"/>
+      <mass value="0.010799999999999999"/>
       <inertia ixx="6.2208e-07" ixy="0" ixz="0" iyy="6.2208e-07" iyz="0" izz="6.2208e-07"/>
     </inertial>
   </link>
   <link name="right_wrist_pitch_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.0108"/>
+      <mass value="0.010799999999999999"/>
       <inertia ixx="6.2208e-07" ixy="0" ixz="0" iyy="6.2208e-07" iyz="0" izz="6.2208e-07"/>
     </inertial>
   </link>
   <link name="right_hand">
     <inertial>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
-      <mass value="0.108"/>
-      <inertia ixx="0.000107892" ixy="0" ixz="0" iyy="0.000128385" iyz="0" izz="2.6325e-05"/>
+      <origin xyz="0 0 -0.05999999999999999" rpy="0 0 0"/>
+      <mass value="0.10799999999999998"/>
+      <inertia ixx="0.00010789199999999998" ixy="0" ixz="0" iyy="0.00012838499999999998" iyz="0" izz="2.6325000000000003e-05"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.036" rpy="0 0 0"/>
-      <geometry><box size="0.051 0.018 0.06"/></geometry>
+      <origin xyz="0 0 -0.036000000000000004" rpy="0 0 0"/>
+      <geometry><box size="0.051000000000000004 0.018 0.06"/></geometry>
       <material name="skin"/>
     </visual>
     <visual>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><box size="0.04794 0.0135 0.048"/></geometry>
+      <geometry><box size="0.047939999999999997 0.0135 0.048"/></geometry>
       <material name="skin"/>
     </visual>
     <visual>
-      <origin xyz="0.0321 0.0036 -0.042" rpy="0 0 0"/>
-      <geometry><box size="0.0132 0.0132 0.036"/></geometry>
+      <origin xyz="0.032100000000000004 0.0036 -0.041999999999999996" rpy="0 0 0"/>
+      <geometry><box size="0.013199999999999998 0.013199999999999998 0.036"/></geometry>
       <material name="skin"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.036" rpy="0 0 0"/>
-      <geometry><box size="0.051 0.018 0.06"/></geometry>
+      <origin xyz="0 0 -0.036000000000000004" rpy="0 0 0"/>
+      <geometry><box size="0.051000000000000004 0.018 0.06"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><box size="0.04794 0.0135 0.048"/></geometry>
+      <geometry><box size="0.047939999999999997 0.0135 0.048"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.0321 0.0036 -0.042" rpy="0 0 0"/>
-      <geometry><box size="0.0132 0.0132 0.036"/></geometry>
+      <origin xyz="0.032100000000000004 0.0036 -0.041999999999999996" rpy="0 0 0"/>
+      <geometry><box size="0.013199999999999998 0.013199999999999998 0.036"/></geometry>
     </collision>
   </link>
   <link name="right_palm">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.000216"/>
-      <inertia ixx="7.776e-10" ixy="0" ixz="0" iyy="7.776e-10" iyz="0" izz="7.776e-10"/>
+      <mass value="0.00021599999999999996"/>
+      <inertia ixx="7.775999999999999e-10" ixy="0" ixz="0" iyy="7.775999999999999e-10" iyz="0" izz="7.775999999999999e-10"/>
     </inertial>
   </link>
   <link name="left_thigh">
     <inertial>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <mass value="1.728"/>
-      <inertia ixx="0.009056448" ixy="0" ixz="0" iyy="0.009056448" iyz="0" izz="0.001524096"/>
+      <mass value="1.7279999999999998"/>
+      <inertia ixx="0.009056448" ixy="0" ixz="0" iyy="0.009056448" iyz="0" izz="0.0015240959999999997"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
@@ -391,8 +391,8 @@
   <link name="left_shank">
     <inertial>
       <origin xyz="0 0 -0.126" rpy="0 0 0"/>
-      <mass value="0.756"/>
-      <inertia ixx="0.004170852" ixy="0" ixz="0" iyy="0.004170852" iyz="0" izz="0.0003402"/>
+      <mass value="0.7559999999999999"/>
+      <inertia ixx="0.004170851999999999" ixy="0" ixz="0" iyy="0.004170851999999999" iyz="0" izz="0.0003401999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.126" rpy="0 0 0"/>
@@ -407,8 +407,8 @@
   <link name="left_foot">
     <inertial>
       <origin xyz="0.03 0 -0.033" rpy="0 0 0"/>
-      <mass value="0.216"/>
-      <inertia ixx="6.8688e-05" ixy="0" ixz="0" iyy="0.000389448" iyz="0" izz="0.000425736"/>
+      <mass value="0.21599999999999997"/>
+      <inertia ixx="6.868799999999999e-05" ixy="0" ixz="0" iyy="0.000389448" iyz="0" izz="0.0004257359999999999"/>
     </inertial>
     <visual>
       <origin xyz="0.03 0 -0.033" rpy="0 0 0"/>
@@ -423,8 +423,8 @@
   <link name="right_thigh">
     <inertial>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <mass value="1.728"/>
-      <inertia ixx="0.009056448" ixy="0" ixz="0" iyy="0.009056448" iyz="0" izz="0.001524096"/>
+      <mass value="1.7279999999999998"/>
+      <inertia ixx="0.009056448" ixy="0" ixz="0" iyy="0.009056448" iyz="0" izz="0.0015240959999999997"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
@@ -439,8 +439,8 @@
   <link name="right_shank">
     <inertial>
       <origin xyz="0 0 -0.126" rpy="0 0 0"/>
-      <mass value="0.756"/>
-      <inertia ixx="0.004170852" ixy="0" ixz="0" iyy="0.004170852" iyz="0" izz="0.0003402"/>
+      <mass value="0.7559999999999999"/>
+      <inertia ixx="0.004170851999999999" ixy="0" ixz="0" iyy="0.004170851999999999" iyz="0" izz="0.0003401999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.126" rpy="0 0 0"/>
@@ -455,8 +455,8 @@
   <link name="right_foot">
     <inertial>
       <origin xyz="0.03 0 -0.033" rpy="0 0 0"/>
-      <mass value="0.216"/>
-      <inertia ixx="6.8688e-05" ixy="0" ixz="0" iyy="0.000389448" iyz="0" izz="0.000425736"/>
+      <mass value="0.21599999999999997"/>
+      <inertia ixx="6.868799999999999e-05" ixy="0" ixz="0" iyy="0.000389448" iyz="0" izz="0.0004257359999999999"/>
     </inertial>
     <visual>
       <origin xyz="0.03 0 -0.033" rpy="0 0 0"/>
@@ -472,240 +472,240 @@
     <parent link="pelvis"/>
     <child link="torso_yaw_link"/>
     <origin xyz="0 0 0.06" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.8" upper="0.8" effort="19.44" velocity="2"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.8" upper="0.8" effort="19.439999999999998" velocity="2.0"/>
     <dynamics damping="0.1944" friction="0"/>
   </joint>
   <joint name="torso_pitch" type="revolute">
     <parent link="torso_yaw_link"/>
     <child link="torso_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.3" upper="1" effort="25.92" velocity="2"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.3" upper="1.0" effort="25.919999999999998" velocity="2.0"/>
     <dynamics damping="0.2592" friction="0"/>
   </joint>
   <joint name="torso_roll" type="revolute">
     <parent link="torso_pitch_link"/>
     <child link="torso"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.5" upper="0.5" effort="19.44" velocity="2"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="19.439999999999998" velocity="2.0"/>
     <dynamics damping="0.1944" friction="0"/>
   </joint>
   <joint name="neck_yaw" type="revolute">
     <parent link="torso"/>
     <child link="neck_yaw_link"/>
     <origin xyz="0 0 0.288" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.3" upper="1.3" effort="3.888" velocity="4"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.3" upper="1.3" effort="3.888" velocity="4.0"/>
     <dynamics damping="0.03888" friction="0"/>
   </joint>
   <joint name="neck_pitch" type="revolute">
     <parent link="neck_yaw_link"/>
     <child link="neck_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="0.9" effort="3.888" velocity="4"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.6" upper="0.9" effort="3.888" velocity="4.0"/>
     <dynamics damping="0.03888" friction="0"/>
   </joint>
   <joint name="neck_roll" type="revolute">
     <parent link="neck_pitch_link"/>
     <child link="head"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.6" effort="3.888" velocity="4"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-0.6" upper="0.6" effort="3.888" velocity="4.0"/>
     <dynamics damping="0.03888" friction="0"/>
   </joint>
   <joint name="left_eye_pan" type="revolute">
     <parent link="head"/>
     <child link="left_eye_pan_link"/>
     <origin xyz="0.063 0.0192 0.075" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.7" upper="0.7" effort="0.2592" velocity="10"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.7" upper="0.7" effort="0.2592" velocity="10.0"/>
     <dynamics damping="0.002592" friction="0"/>
   </joint>
   <joint name="left_eye_tilt" type="revolute">
     <parent link="left_eye_pan_link"/>
     <child link="left_eye"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="0.6" effort="0.2592" velocity="10"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.6" upper="0.6" effort="0.2592" velocity="10.0"/>
     <dynamics damping="0.002592" friction="0"/>
   </joint>
   <joint name="right_eye_pan" type="revolute">
     <parent link="head"/>
     <child link="right_eye_pan_link"/>
     <origin xyz="0.063 -0.0192 0.075" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.7" upper="0.7" effort="0.2592" velocity="10"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-0.7" upper="0.7" effort="0.2592" velocity="10.0"/>
     <dynamics damping="0.002592" friction="0"/>
   </joint>
   <joint name="right_eye_tilt" type="revolute">
     <parent link="right_eye_pan_link"/>
     <child link="right_eye"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="0.6" effort="0.2592" velocity="10"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.6" upper="0.6" effort="0.2592" velocity="10.0"/>
     <dynamics damping="0.002592" friction="0"/>
   </joint>
   <joint name="left_shoulder_pitch" type="revolute">
     <parent link="torso"/>
     <child link="left_shoulder_pitch_link"/>
     <origin xyz="0 0.12 0.24" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-3" upper="1" effort="10.368" velocity="4"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-3.0" upper="1.0" effort="10.367999999999999" velocity="4.0"/>
     <dynamics damping="0.10368" friction="0"/>
   </joint>
   <joint name="left_shoulder_roll" type="revolute">
     <parent link="left_shoulder_pitch_link"/>
     <child link="left_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.5" upper="2.8" effort="10.368" velocity="4"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-0.5" upper="2.8" effort="10.367999999999999" velocity="4.0"/>
     <dynamics damping="0.10368" friction="0"/>
   </joint>
   <joint name="left_shoulder_yaw" type="revolute">
     <parent link="left_shoulder_roll_link"/>
     <child link="left_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="5.184" velocity="5"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.5" upper="1.5" effort="5.183999999999999" velocity="5.0"/>
     <dynamics damping="0.05184" friction="0"/>
   </joint>
   <joint name="left_elbow" type="revolute">
     <parent link="left_upper_arm"/>
     <child link="left_forearm"/>
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.6" upper="0" effort="6.48" velocity="5"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.6" upper="0" effort="6.4799999999999995" velocity="5.0"/>
     <dynamics damping="0.0648" friction="0"/>
   </joint>
   <joint name="left_wrist_yaw" type="revolute">
     <parent link="left_forearm"/>
     <child link="left_wrist_yaw_link"/>
     <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.6" upper="1.6" effort="1.944" velocity="6"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.6" upper="1.6" effort="1.944" velocity="6.0"/>
     <dynamics damping="0.01944" friction="0"/>
   </joint>
   <joint name="left_wrist_pitch" type="revolute">
     <parent link="left_wrist_yaw_link"/>
     <child link="left_wrist_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="1.944" velocity="6"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="1.944" velocity="6.0"/>
     <dynamics damping="0.01944" friction="0"/>
   </joint>
   <joint name="left_wrist_roll" type="revolute">
     <parent link="left_wrist_pitch_link"/>
     <child link="left_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-1.2" upper="1.2" effort="1.944" velocity="6"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-1.2" upper="1.2" effort="1.944" velocity="6.0"/>
     <dynamics damping="0.01944" friction="0"/>
   </joint>
   <joint name="right_shoulder_pitch" type="revolute">
     <parent link="torso"/>
     <child link="right_shoulder_pitch_link"/>
     <origin xyz="0 -0.12 0.24" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-3" upper="1" effort="10.368" velocity="4"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-3.0" upper="1.0" effort="10.367999999999999" velocity="4.0"/>
     <dynamics damping="0.10368" friction="0"/>
   </joint>
   <joint name="right_shoulder_roll" type="revolute">
     <parent link="right_shoulder_pitch_link"/>
     <child link="right_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-2.8" upper="0.5" effort="10.368" velocity="4"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-2.8" upper="0.5" effort="10.367999999999999" velocity="4.0"/>
     <dynamics damping="0.10368" friction="0"/>
   </joint>
   <joint name="right_shoulder_yaw" type="revolute">
     <parent link="right_shoulder_roll_link"/>
     <child link="right_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="5.184" velocity="5"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.5" upper="1.5" effort="5.183999999999999" velocity="5.0"/>
     <dynamics damping="0.05184" friction="0"/>
   </joint>
   <joint name="right_elbow" type="revolute">
     <parent link="right_upper_arm"/>
     <child link="right_forearm"/>
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.6" upper="0" effort="6.48" velocity="5"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.6" upper="0" effort="6.4799999999999995" velocity="5.0"/>
     <dynamics damping="0.0648" friction="0"/>
   </joint>
   <joint name="right_wrist_yaw" type="revolute">
     <parent link="right_forearm"/>
     <child link="right_wrist_yaw_link"/>
     <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.6" upper="1.6" effort="1.944" velocity="6"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-1.6" upper="1.6" effort="1.944" velocity="6.0"/>
     <dynamics damping="0.01944" friction="0"/>
   </joint>
   <joint name="right_wrist_pitch" type="revolute">
     <parent link="right_wrist_yaw_link"/>
     <child link="right_wrist_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="1.944" velocity="6"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="1.944" velocity="6.0"/>
     <dynamics damping="0.01944" friction="0"/>
   </joint>
   <joint name="right_wrist_roll" type="revolute">
     <parent link="right_wrist_pitch_link"/>
     <child link="right_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-1.2" upper="1.2" effort="1.944" velocity="6"/>
+    <axis xyz="1.0 0 0"/>
+    <limit lower="-1.2" upper="1.2" effort="1.944" velocity="6.0"/>
     <dynamics damping="0.01944" friction="0"/>
   </joint>
   <joint name="left_hip_pitch" type="revolute">
     <parent link="pelvis"/>
     <child link="left_thigh"/>
     <origin xyz="0 0.054 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2" upper="0.5" effort="25.92" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.0" upper="0.5" effort="25.919999999999998" velocity="3.0"/>
     <dynamics damping="0.2592" friction="0"/>
   </joint>
   <joint name="left_knee" type="revolute">
     <parent link="left_thigh"/>
     <child link="left_shank"/>
     <origin xyz="0 0 -0.24" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.4" effort="19.44" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="0" upper="2.4" effort="19.439999999999998" velocity="3.0"/>
     <dynamics damping="0.1944" friction="0"/>
   </joint>
   <joint name="left_ankle" type="revolute">
     <parent link="left_shank"/>
     <child link="left_foot"/>
     <origin xyz="0 0 -0.252" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="10.368" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="10.367999999999999" velocity="3.0"/>
     <dynamics damping="0.10368" friction="0"/>
   </joint>
   <joint name="right_hip_pitch" type="revolute">
     <parent link="pelvis"/>
     <child link="right_thigh"/>
     <origin xyz="0 -0.054 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2" upper="0.5" effort="25.92" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-2.0" upper="0.5" effort="25.919999999999998" velocity="3.0"/>
     <dynamics damping="0.2592" friction="0"/>
   </joint>
   <joint name="right_knee" type="revolute">
     <parent link="right_thigh"/>
     <child link="right_shank"/>
     <origin xyz="0 0 -0.24" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.4" effort="19.44" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="0" upper="2.4" effort="19.439999999999998" velocity="3.0"/>
     <dynamics damping="0.1944" friction="0"/>
   </joint>
   <joint name="right_ankle" type="revolute">
     <parent link="right_shank"/>
     <child link="right_foot"/>
     <origin xyz="0 0 -0.252" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.7" upper="0.7" effort="10.368" velocity="3"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-0.7" upper="0.7" effort="10.367999999999999" velocity="3.0"/>
     <dynamics damping="0.10368" friction="0"/>
   </joint>
   <joint name="left_pupil_joint" type="fixed">
@@ -721,11 +721,11 @@
   <joint name="left_palm_joint" type="fixed">
     <parent link="left_hand"/>
     <child link="left_palm"/>
-    <origin xyz="0 -0.009 -0.036" rpy="3.141592654 0 -1.570796327"/>
+    <origin xyz="0 -0.009 -0.036000000000000004" rpy="3.141592653589793 0 -1.5707963267948966"/>
   </joint>
   <joint name="right_palm_joint" type="fixed">
     <parent link="right_hand"/>
     <child link="right_palm"/>
-    <origin xyz="0 0.009 -0.036" rpy="3.141592654 0 1.570796327"/>
+    <origin xyz="0 0.009 -0.036000000000000004" rpy="3.141592653589793 0 1.5707963267948966"/>
   </joint>
 </robot>

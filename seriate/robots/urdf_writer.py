@@ -2,7 +2,8 @@
 
 The robot descriptions (``humanoid.py``, ``robota.py``, ``cups.py``) build a :class:`Robot` of
 :class:`Link` and :class:`Joint` values; :func:`to_urdf` turns it into URDF text. Numbers are
-printed with 10 significant digits, so the same description gives byte-identical files.
+printed as the shortest text that reads back as the same double, so the same description gives
+byte-identical files.
 
 Inertias are those of solid primitives of uniform density about their centre of mass
 (:func:`box_inertia`, :func:`cylinder_inertia`, :func:`sphere_inertia`) and :func:`compound`
@@ -145,11 +146,12 @@ def compound(shapes: list[Shape], density: float) -> Inertial:
 
 
 def num(x: float) -> str:
-    """A number as URDF text: 10 significant digits, no negative zero, tiny values as 0."""
+    """A number as URDF text: the shortest text that reads back as the same double (so rotations
+    such as pi/2 stay exact), no negative zero, values below 1e-15 as 0."""
     x = float(x)
     if abs(x) < 1e-15:
         return "0"
-    return format(x, ".10g")
+    return repr(x)
 
 
 def _vec(v) -> str:

@@ -11,4 +11,48 @@ from ..configbase import param
 class ControlConfig:
     solver: str = param("dls", choices=("dls", "qp"), doc="kinematic solver behind the motion primitives")
     qp_backend: str = param("osqp", choices=("osqp", "daqp", "proxqp"), doc="QP solver used by the qp controller")
-    damping: float = param(1e-3, lo=0.0, hi=10.0, doc="Levenberg-Marquardt damping weight")
+    damping: float = param(
+        1e-3, lo=0.0, hi=10.0, unit="cost^2",
+        doc="constant damping added to the IK Hessian (the small constant of Levenberg-Marquardt)",
+    )
+    lm_damping: float = param(
+        1.0, lo=0.0, hi=100.0,
+        doc="Levenberg-Marquardt damping: mu = lm_damping * |cost * gain * error|^2 + damping",
+    )
+    dt: float = param(0.01, lo=1e-4, hi=0.1, unit="s", doc="control step of solve_to")
+    task_gain: float = param(1.0, lo=0.0, lo_open=True, hi=1.0, doc="fraction of the task error corrected per step")
+    position_cost: float = param(1.0, lo=0.0, lo_open=True, unit="1/m", doc="cost of the hand position task")
+    orientation_cost: float = param(0.5, lo=0.0, lo_open=True, unit="1/rad", doc="cost of the hand orientation task")
+    gaze_cost: float = param(1.0, lo=0.0, lo_open=True, unit="1/rad", doc="cost of the gaze task")
+    posture_cost: float = param(
+        1e-3, lo=0.0, hi=1.0, unit="1/rad", doc="cost of the posture regulariser (pulls towards mid-range)"
+    )
+    limit_gain: float = param(
+        0.5, lo=0.0, lo_open=True, hi=1.0, doc="fraction of the distance to a position limit allowed per step"
+    )
+    max_joint_speed: float = param(
+        3.0, lo=0.0, lo_open=True, hi=100.0, unit="rad/s",
+        doc="cap on every joint's velocity limit (and the limit of joints whose URDF gives none)",
+    )
+    outside_limits: str = param(
+        "recover", choices=("recover", "refuse"),
+        doc="a start outside the joint limits: bring it back at bounded speed, or raise ControlError",
+    )
+    limit_tolerance: float = param(
+        1e-6, lo=0.0, hi=0.1, unit="rad", doc="how far outside its limits a joint counts as inside"
+    )
+    osqp_eps: float = param(1e-8, lo=1e-12, hi=1e-2, doc="OSQP absolute and relative tolerance")
+    osqp_polish: bool = param(False, doc="OSQP solution polishing (exact active set)")
+    osqp_max_iter: int = param(4000, lo=10, hi=100000, doc="OSQP iteration limit per step")
+    position_tolerance: float = param(1e-3, lo=0.0, lo_open=True, unit="m", doc="hand position counted as reached")
+    rotation_tolerance: float = param(1e-2, lo=0.0, lo_open=True, unit="rad", doc="hand rotation counted as reached")
+    gaze_tolerance: float = param(1e-2, lo=0.0, lo_open=True, unit="rad", doc="gaze counted as on the point")
+    max_steps: int = param(200, lo=1, hi=1000000, doc="steps before solve_to reports a time-out")
+    stall_steps: int = param(30, lo=2, hi=10000, doc="window over which solve_to looks for progress")
+    stall_progress: float = param(
+        1e-3, lo=0.0, hi=1.0, doc="relative error decrease over the window below which progress has stopped"
+    )
+    stall_speed: float = param(
+        1e-2, lo=0.0, lo_open=True, unit="rad/s", doc="mean joint speed below which the arm has stopped"
+    )
+

@@ -1,0 +1,48 @@
+"""Joint position and velocity limits as box bounds on the step ``Delta_q`` [rad].
+
+Both limits become one box ``lb <= Delta_q <= ub``: velocity limits bound the step by
+``v_max * dt``; position limits bound it by ``gain * (q_min - q)`` and ``gain * (q_max - q)``
+(pink's configuration limit, gain in (0, 1]). A joint that starts outside its range gets a box
+that pushes it back inside at no more than its velocity limit. Always
+``-v_max dt <= lb <= ub <= v_max dt``, and ``lb <= 0 <= ub`` for a joint inside its range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def step_box(
+    q: np.ndarray,
+    q_min: np.ndarray,
+    q_max: np.ndarray,
+    v_max: np.ndarray,
+    dt: float,
+    gain: float,
+    lb: np.ndarray,
+    ub: np.ndarray,
+) -> None:
+    """Write into ``lb``, ``ub`` (n,) [rad] the box of steps that respects both limits.
+
+    q, q_min, q_max: (n,) [rad] (infinite bounds allowed); v_max: (n,) [rad] / [s]; dt [s].
+    """
+    step_max = v_max * dt
+    box = np.empty((2, len(q)))
+    step_box_into(q, np.array([q_min, q_max]), step_max, gain, box)
+    lb[:], ub[:] = box
+
+
+def step_box_into(q: np.ndarray, q_lim: np.ndarray, step_max: np.ndarray, gain: float, box: np.ndarray) -> None:
+    """The same box, written into ``box`` (2, n) [rad] (rows lb, ub) without allocating.
+
+    q_lim: (2, n) [rad] rows q_min, q_max; step_max: (n,) [rad] = v_max * dt.
+    """
+    np.subtract(q_lim, q, out=box)
+    box *= gain
+    np.minimum(box, step_max, out=box)
+    np.maximum(box, -step_max, out=box)
+
+
+def outside(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the joints of ``q`` more than ``tol`` [rad] outside ``[q_min, q_max]``."""
+    return np.flatnonzero((q < q_min - tol) | (q > q_max + tol))

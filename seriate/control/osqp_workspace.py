@@ -1,0 +1,70 @@
+"""A persistent OSQP workspace for the box-constrained QP of one controller.
+
+    minimise 1/2 x^T H x + c^T x   subject to   lb <= x <= ub
+
+with a dense ``H`` (n, n). The sparsity never changes (dense upper triangle of ``H``, ``A = I``),
+so OSQP is set up once and each solve only updates ``Px``, ``q``, ``l``, ``u`` and warm-starts
+from the previous solution; no setup per call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from ..errors import ControlError
+
+_STATUS_NAMES = {s.value: s.name[5:].lower().replace("_", " ") for s in osqp.SolverStatus}
+# solved, solved inaccurate, maximum iterations reached: the iterate is usable (then clipped)
+_USABLE = (osqp.SolverStatus.OSQP_SOLVED.value, osqp.SolverStatus.OSQP_SOLVED_INACCURATE.value,
+           osqp.SolverStatus.OSQP_MAX_ITER_REACHED.value)
+
+
+class OSQPWorkspace:
+    """OSQP set up once for ``n`` variables; :meth:`solve` updates it in place."""
+
+    def __init__(self, n: int, eps: float = 1e-8, max_iter: int = 4000, polish: bool = True):
+        self.n = n
+        cols = np.concatenate([np.full(j + 1, j) for j in range(n)])  # CSC order: column-major
+        rows = np.concatenate([np.arange(j + 1) for j in range(n)])
+        self._flat = rows * n + cols  # where each Px entry sits in H.ravel()
+        self._Px = np.empty(len(self._flat))
+        P = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+        P = P + sp.identity(n, format="csc")  # a positive definite stand-in with the same pattern
+        P = sp.triu(P, format="csc")
+        P.sort_indices()
+        A = sp.identity(n, format="csc")
+        self._osqp = osqp.OSQP()
+        try:
+            self._osqp.setup(
+                P, np.zeros(n), A, -np.ones(n), np.ones(n),
+                eps_abs=eps, eps_rel=eps, max_iter=max_iter, polishing=polish,
+                warm_starting=True, verbose=False,
+            )
+        except Exception as exc:  # osqp raises ValueError/OSQPException on setup errors
+            raise ControlError(f"OSQP setup failed for {n} variables: {exc}") from None
+        self._solver = self._osqp._solver  # the C workspace; the Python wrapper adds ~20 us/solve
+        self.status_val = 0
+
+    @property
+    def status(self) -> str:
+        """OSQP's status of the last solve ("solved", "maximum iterations reached", ...)."""
+        return _STATUS_NAMES.get(self.status_val, f"status {self.status_val}")
+
+    def solve(self, H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        """Minimiser (n,) of the QP; raises ControlError with OSQP's status if it fails."""
+        np.take(H, self._flat, out=self._Px)
+        s = self._solver
+        s.update_data_mat(P_x=self._Px, P_i=None, A_x=None, A_i=None)
+        s.update_data_vec(q=c, l=lb, u=ub)
+        s.solve()
+        self.status_val = v = s.info.status_val
+        if v not in _USABLE:
+            raise ControlError(f"OSQP failed on the IK step: {self.status}")
+        x = s.solution.x
+        if not math.isfinite(float(x @ x)):
+            raise ControlError(f"OSQP returned a non-finite IK step ({self.status})")
+        return x

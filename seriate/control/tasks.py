@@ -1,0 +1,71 @@
+"""Task errors and Jacobians of the differential IK, as pure functions (pink-style tasks).
+
+Every task returns an error ``e`` (the desired change, expressed in the world = robot base frame)
+and a Jacobian ``J`` over the controlled joints, so that ``J @ Delta_q ~= e`` moves the task onto
+its target. The controller weighs each task by its cost and minimises
+``|cost * (J Delta_q - gain * e)|^2`` (pink's task objective); Jacobians come from Pinocchio in
+``LOCAL_WORLD_ALIGNED``: rows 0..2 linear velocity of the frame origin [m], rows 3..5 angular
+velocity [rad], both in the world frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+
+def position_task(p: np.ndarray, J6: np.ndarray, p_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Error [m] (3,) from the frame origin ``p`` to ``p_target`` and its Jacobian (3, n)."""
+    return p_target - p, J6[:3]
+
+
+def orientation_task(R: np.ndarray, J6: np.ndarray, R_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation vector [rad] (3,), world frame, turning ``R`` onto ``R_target``; Jacobian (3, n)."""
+    return pin.log3(R_target @ R.T), J6[3:]
+
+
+def rotation_angle(R: np.ndarray, R_target: np.ndarray) -> float:
+    """Angle [rad] of the rotation between ``R`` and ``R_target``."""
+    c = 0.5 * (float(np.trace(R_target @ R.T)) - 1.0)
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+def gaze_task(
+    o: np.ndarray, R: np.ndarray, J6: np.ndarray, g: np.ndarray, axis: int = 0
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Gaze: turn the optical axis (column ``axis`` of the eye rotation ``R``) towards point ``g``.
+
+    o: (3,) [m] eye frame origin; g: (3,) [m] gaze point. Returns the rotation vector [rad] (3,)
+    that turns the axis a onto the direction d = (g - o) / |g - o|, the Jacobian (3, n) of the
+    axis' rotation relative to d (eye rotation plus the change of d as the eye moves), projected
+    orthogonally to a (roll about the optical axis is free), and the gaze angle [rad].
+    """
+    a = R[:, axis]
+    r = g - o
+    L = math.sqrt(float(r @ r))
+    if L < 1e-9:  # the point is at the eye: every direction is as good
+        return np.zeros(3), np.zeros((3, J6.shape[1])), 0.0
+    d = r / L
+    s = np.cross(a, d)
+    sin_t = math.sqrt(float(s @ s))
+    cos_t = float(a @ d)
+    angle = math.atan2(sin_t, cos_t)
+    if sin_t > 1e-12:
+        e = s * (angle / sin_t)
+    elif cos_t < 0.0:  # pointing away: turn about any axis orthogonal to a
+        k = np.cross(a, np.eye(3)[np.argmin(np.abs(a))])
+        e = k * (angle / math.sqrt(float(k @ k)))
+    else:
+        e = np.zeros(3)
+    # relative rate: omega_eye - omega_d, with omega_d = d x d_dot = -(d x v_o) / L
+    d_hat = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+    J_rel = J6[3:] + (d_hat @ J6[:3]) / L
+    J = J_rel - np.outer(a, a @ J_rel)
+    return e, J, angle
+
+
+def posture_task(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+    """Error [rad] (n,) from the controlled joints ``q`` to the posture ``q_ref``; Jacobian = I."""
+    return q_ref - q

@@ -1,0 +1,123 @@
+"""QP controller: reaching, limits, bad input, starts outside the limits, solver failures."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from seriate.control.base import Targets
+from seriate.control.config import ControlConfig
+from seriate.control.convergence import Status
+from seriate.control.qp import QPController
+from seriate.control.reference_robots import load_reference_arm
+from seriate.errors import ControlError, SeriateError
+
+
+def _panda(**overrides):
+    robot, arm = load_reference_arm("panda")
+    cfg = dataclasses.replace(ControlConfig(), **overrides)
+    return robot, arm, QPController(robot, arm.joints, arm.hand_frame, config=cfg)
+
+
+def _home(robot, ctl):
+    q = np.clip(np.zeros(robot.model.nq), robot.q_min, robot.q_max)
+    q[ctl._iq] = ctl.q_posture
+    return q
+
+
+def test_reaches_a_pose_target_within_limits():
+    robot, arm, ctl = _panda()
+    q0 = _home(robot, ctl)
+    q_goal = q0.copy()
+    q_goal[ctl._iq] += np.array([0.4, -0.3, 0.2, -0.5, 0.3, 0.4, -0.2])
+    p, R = robot.frame_pose(q_goal, arm.hand_frame)
+    targets = Targets(hand_position=p, hand_rotation=R)
+    q, worst = q0, 0.0
+    for _ in range(200):
+        r = ctl.step(q, targets, 0.01)
+        qc = r.q[ctl._iq]
+        worst = max(worst, float(np.max(qc - ctl.q_max)), float(np.max(ctl.q_min - qc)),
+                    float(np.max(np.abs(r.dq) - ctl.v_max)))
+        q = r.q
+    assert r.position_error < 1e-3 and r.rotation_error < 1e-2
+    assert worst <= 1e-6
+    assert r.info["qp_status"] == "solved"
+
+
+def test_solve_to_reports_done_with_the_remaining_distance():
+    robot, arm, ctl = _panda()
+    q0 = _home(robot, ctl)
+    q_goal = q0.copy()
+    q_goal[ctl._iq] += 0.3
+    p, _ = robot.frame_pose(q_goal, arm.hand_frame)
+    out = ctl.solve_to(Targets(hand_position=p), q0)
+    assert out.status is Status.DONE
+    assert out.remaining < 1e-3
+    assert out.steps < 200
+
+
+@pytest.mark.parametrize("backend", ["daqp", "proxqp"])
+def test_other_backends_by_name_reach_the_same_point(backend):
+    robot, arm, ctl = _panda(qp_backend=backend)
+    q0 = _home(robot, ctl)
+    q_goal = q0.copy()
+    q_goal[ctl._iq] -= 0.25
+    p, _ = robot.frame_pose(q_goal, arm.hand_frame)
+    out = ctl.solve_to(Targets(hand_position=p), q0)
+    assert out.status is Status.DONE
+
+
+def test_start_outside_the_limits_is_brought_back_at_bounded_speed():
+    robot, arm, ctl = _panda()
+    q = _home(robot, ctl)
+    q[1] = ctl.q_max[1] + 0.5  # as after a bad calibration
+    q[3] = ctl.q_min[3] - 0.2
+    target = Targets(hand_position=robot.frame_pose(_home(robot, ctl), arm.hand_frame)[0])
+    for _ in range(100):
+        r = ctl.step(q, target, 0.01)
+        assert np.all(np.abs(r.dq) <= ctl.v_max + 1e-9)
+        q = r.q
+    qc = q[ctl._iq]
+    assert np.all(qc >= ctl.q_min - 1e-9) and np.all(qc <= ctl.q_max + 1e-9)
+
+
+def test_start_outside_the_limits_is_refused_when_configured():
+    robot, arm, ctl = _panda(outside_limits="refuse")
+    q = _home(robot, ctl)
+    q[1] = ctl.q_max[1] + 0.5
+    with pytest.raises(ControlError, match="panda_joint2 .* not in"):
+        ctl.step(q, Targets(hand_position=np.array([0.4, 0.0, 0.4])), 0.01)
+
+
+def test_bad_inputs_raise_control_errors():
+    robot, arm, ctl = _panda()
+    q = _home(robot, ctl)
+    with pytest.raises(ControlError, match="finite"):
+        ctl.step(np.full_like(q, np.nan), Targets(hand_position=np.zeros(3)), 0.01)
+    with pytest.raises(ControlError, match="shape"):
+        ctl.step(q, Targets(hand_position=np.zeros(2)), 0.01)
+    with pytest.raises(ControlError, match="dt"):
+        ctl.step(q, Targets(hand_position=np.zeros(3)), 0.0)
+    with pytest.raises(ControlError, match="eye frame"):
+        ctl.step(q, Targets(gaze_point=np.zeros(3)), 0.01)
+    with pytest.raises(ControlError, match="no joint"):
+        QPController(robot, ["elbow"], arm.hand_frame)
+    with pytest.raises(SeriateError, match="no frame"):
+        QPController(robot, arm.joints, "wrist")
+
+
+def test_a_solver_failure_becomes_a_control_error():
+    robot, arm, ctl = _panda(osqp_max_iter=10)
+    q = _home(robot, ctl)
+
+    class Broken:
+        status = "primal infeasible"
+
+        def solve(self, H, c, lb, ub):
+            return np.full(len(c), 1.0)  # far outside the box: a misbehaving solver
+
+    ctl.backend = Broken()
+    with pytest.raises(ControlError, match="outside the joint limits"):
+        ctl.step(q, Targets(hand_position=np.array([0.4, 0.0, 0.4])), 0.01)

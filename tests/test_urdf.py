@@ -364,9 +364,11 @@ def test_cup_sizes_nest_with_clearance():
         for j in range(k + 1, cups.N_CUP_SIZES):
             t = robots.cup_spec(j)
             assert cups.nesting_clearance(k, j) >= cups.MIN_CLEARANCE, (k, j)
-            # standing on the floor of j with PyBullet's ~2 mm of contact margins, k's rim is
-            # below j's rim
-            assert t.floor_thickness + 0.0025 + s.height < t.height, (k, j)
+            # standing on the floor of j with PyBullet's ~1 mm of contact margin, k's rim is
+            # at least 1 mm below j's rim
+            assert t.floor_top + 0.001 + s.height < t.height - 0.001, (k, j)
+            # upright on k, j's bottom edge covers k's rim
+            assert t.base_radius > s.rim_radius + 0.001, (k, j)
     with pytest.raises(ValueError):
         robots.cup_spec(cups.N_CUP_SIZES)
 

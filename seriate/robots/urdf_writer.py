@@ -49,6 +49,8 @@ class Link:
     collisions: list[Shape] = field(default_factory=list)
     rgba: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
     material: str = "grey"
+    lateral_friction: float | None = None  # PyBullet <contact> extension; None: PyBullet default
+    friction_anchor: bool = False  # PyBullet <contact>: correct friction drift of resting contacts
 
 
 @dataclass(frozen=True)
@@ -183,6 +185,13 @@ def _link(link: Link) -> list[str]:
         f' iyy="{num(t[1, 1])}" iyz="{num(t[1, 2])}" izz="{num(t[2, 2])}"/>'
     )
     out.append("    </inertial>")
+    if link.lateral_friction is not None or link.friction_anchor:
+        out.append("    <contact>")
+        if link.lateral_friction is not None:
+            out.append(f'      <lateral_friction value="{num(link.lateral_friction)}"/>')
+        if link.friction_anchor:
+            out.append("      <friction_anchor/>")
+        out.append("    </contact>")
     for s in link.visuals:
         out += [
             "    <visual>",

@@ -1,0 +1,170 @@
+"""One eye camera: follows a link's world pose and renders with PyBullet's TinyRenderer.
+
+The link frame is the camera frame: the eye sits at the link origin, looks along the link's +X
+and has the link's +Z as image up (the humanoid's ``left_eye`` / ``right_eye``). Each render
+returns the colour image, the depth buffer and the segmentation mask (body and link per pixel).
+
+Before rendering, the pose is checked: a non-finite pose is refused, and so is an eye with
+collision geometry closer than ``near_clearance`` inside its view (TinyRenderer can hang when
+the camera sits inside geometry); both raise :class:`VisionError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from .config import CameraConfig
+from .errors import VisionError
+
+PROBE_LENGTH = 0.25  # [m] length of the clearance rays
+
+
+@dataclass(frozen=True)
+class EyeImage:
+    rgb: np.ndarray  # (H, W, 4) uint8
+    depth: np.ndarray  # (H, W) float32, OpenGL depth buffer in [0, 1]
+    seg: np.ndarray  # (H, W) int32, body + ((link + 1) << 24), -1 background
+    eye: np.ndarray  # (3,) world position [m]
+    forward: np.ndarray  # (3,) optical axis (unit)
+    up: np.ndarray  # (3,) image up (unit)
+
+
+def check_resolution(width: int, height: int) -> None:
+    for name, v in (("width", width), ("height", height)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
+            raise VisionError(f"camera {name} = {v!r} px: the resolution must be a whole number >= 1")
+
+
+def check_frame_rate(fps: float, time_step: float) -> None:
+    """The camera cannot sample faster than the simulation steps."""
+    if not np.isfinite(fps) or fps <= 0:
+        raise VisionError(f"camera.fps = {fps!r}: expected a frame rate > 0 Hz")
+    if fps * time_step > 1.0 + 1e-9:
+        raise VisionError(
+            f"camera.fps = {fps} Hz is above the simulation rate {1.0 / time_step:.6g} Hz "
+            f"(world.time_step = {time_step} s); use at most {1.0 / time_step:.6g} Hz"
+        )
+
+
+def frustum_directions(forward: np.ndarray, up: np.ndarray, fov_deg: float, aspect: float) -> np.ndarray:
+    """Unit directions of the view's centre, corners and edge midpoints, (9, 3)."""
+    right = np.cross(forward, up)
+    ty = np.tan(np.deg2rad(fov_deg) / 2.0)
+    tx = ty * aspect
+    dirs = [forward + a * tx * right + b * ty * up for a in (-1, 0, 1) for b in (-1, 0, 1)]
+    d = np.array(dirs)
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+class EyeCamera:
+    """The camera of one eye link (``body_id``, ``link_index``) of the simulation ``client``."""
+
+    def __init__(self, client: int, body_id: int, link_index: int, name: str, cfg: CameraConfig):
+        check_resolution(cfg.width, cfg.height)
+        self.client, self.body_id, self.link_index, self.name, self.cfg = (
+            client, body_id, link_index, name, cfg,
+        )
+        self.aspect = cfg.width / cfg.height
+        self.projection = p.computeProjectionMatrixFOV(
+            cfg.fov, self.aspect, cfg.near, cfg.far, physicsClientId=client
+        )
+
+    def pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eye position [m], optical axis and image up (world frame) from the link's pose."""
+        try:
+            if self.link_index < 0:
+                pos, orn = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self.client)
+            else:
+                st = p.getLinkState(
+                    self.body_id, self.link_index, computeForwardKinematics=1, physicsClientId=self.client
+                )
+                pos, orn = st[4], st[5]
+        except p.error as exc:
+            raise VisionError(f"eye {self.name!r}: cannot read the link pose ({exc})") from None
+        return pose_axes(pos, orn, self.name)
+
+    def check_clearance(self, eye: np.ndarray, forward: np.ndarray, up: np.ndarray) -> None:
+        """Refuse when collision geometry in view is within ``near_clearance`` of the eye, or
+        when the eye sits inside a shape.
+
+        Rays go out from the eye along the view's centre, corners and edge midpoints, and come
+        back in along the same lines from PROBE_LENGTH away. A surface the inward ray meets but
+        the outward ray does not (a ray starting inside a shape does not hit it) means the eye
+        is inside that shape.
+        """
+        c = self.cfg.near_clearance
+        length = max(PROBE_LENGTH, 2.0 * c)
+        d = frustum_directions(forward, up, self.cfg.fov, self.aspect)
+        far_pts = eye + length * d
+        near_pts = np.repeat(eye[None], len(d), axis=0)
+        hits = p.rayTestBatch(
+            np.vstack([near_pts, far_pts]).tolist(), np.vstack([far_pts, near_pts]).tolist(),
+            physicsClientId=self.client,
+        )
+        own = (self.body_id, self.link_index)
+        k = len(d)
+        for i in range(k):
+            out, back = hits[i], hits[k + i]
+            d_out = out[2] * length if out[0] >= 0 and (out[0], out[1]) != own else np.inf
+            d_in = (1.0 - back[2]) * length if back[0] >= 0 and (back[0], back[1]) != own else np.inf
+            if d_out < c:
+                self._refuse(eye, out, d_out, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
+            if d_in < d_out - 1e-6:
+                self._refuse(eye, back, d_in, "around the eye: the eye is inside it")
+
+    def _refuse(self, eye: np.ndarray, hit, dist: float, what: str) -> None:
+        raise VisionError(
+            f"eye {self.name!r} at {np.round(eye, 4).tolist()} m: geometry (body {hit[0]}, link "
+            f"{hit[1]}) {dist * 1000:.1f} mm away in its view, {what}; TinyRenderer cannot render "
+            f"from inside geometry (camera.near_clearance = {self.cfg.near_clearance * 1000:.1f} mm): "
+            "move the eye or the object"
+        )
+
+    def render(self) -> EyeImage:
+        eye, forward, up = self.pose()
+        self.check_clearance(eye, forward, up)
+        view = p.computeViewMatrix(
+            eye.tolist(), (eye + forward).tolist(), up.tolist(), physicsClientId=self.client
+        )
+        cfg = self.cfg
+        try:
+            _w, _h, rgb, depth, seg = p.getCameraImage(
+                cfg.width,
+                cfg.height,
+                view,
+                self.projection,
+                renderer=p.ER_TINY_RENDERER,
+                flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+                lightAmbientCoeff=cfg.light_ambient,
+                lightDiffuseCoeff=cfg.light_diffuse,
+                lightSpecularCoeff=0.0,
+                shadow=0,
+                physicsClientId=self.client,
+            )
+        except p.error as exc:
+            raise VisionError(f"eye {self.name!r}: rendering failed ({exc})") from None
+        h, w = cfg.height, cfg.width
+        return EyeImage(
+            rgb=np.asarray(rgb, dtype=np.uint8).reshape(h, w, 4),
+            depth=np.asarray(depth, dtype=np.float32).reshape(h, w),
+            seg=np.asarray(seg, dtype=np.int32).reshape(h, w),
+            eye=eye,
+            forward=forward,
+            up=up,
+        )
+
+
+def pose_axes(pos, orn, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(position, +X axis, +Z axis) of a pose; refuses non-finite poses with a VisionError."""
+    pos = np.asarray(pos, dtype=float)
+    q = np.asarray(orn, dtype=float)
+    if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(q))) or np.linalg.norm(q) < 1e-9:
+        raise VisionError(
+            f"eye {name!r}: camera pose is not finite (position {pos.tolist()}, orientation "
+            f"{q.tolist()}); the simulation state is broken (NaN) upstream"
+        )
+    R = np.asarray(p.getMatrixFromQuaternion((q / np.linalg.norm(q)).tolist())).reshape(3, 3)
+    return pos, R[:, 0].copy(), R[:, 2].copy()

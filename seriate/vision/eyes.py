@@ -1,0 +1,58 @@
+"""The camera source: FeatureFrames from what the child's eyes render (TinyRenderer + numpy)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import EyeCamera, EyeImage
+from .config import CameraConfig
+from .features import Rays, SegLut, measure_eyes
+from .source import FrameSource, Measurement
+from .watch import Watch
+
+
+class CameraSource(FrameSource):
+    """Renders every child eye at each frame and extracts the feature channels from the images."""
+
+    label = "camera"
+
+    def __init__(self, watch: Watch, cfg: CameraConfig, time_step: float):
+        super().__init__(watch, cfg, time_step)
+        self.cameras = [EyeCamera(watch.client, e.body_id, e.link_index, e.name, cfg) for e in watch.child_eyes]
+        n = len(watch.objects)
+        groups = [[(o.body_id, o.link_index)] for o in watch.objects]
+        groups.append([(h.body_id, h.link_index) for h in watch.caretaker_head])
+        self.head_label = n
+        self.lut = SegLut(groups, n)
+        self.rays = Rays.make(cfg.width, cfg.height, cfg.fov)
+        self.radius = np.array([o.radius for o in watch.objects], dtype=float)
+        self.container = np.array([o.kind == "cup" for o in watch.objects], dtype=bool)
+        self.last_images: list[EyeImage] = []
+
+    def render(self) -> list[EyeImage]:
+        """Render every eye (no feature extraction)."""
+        self.last_images = [c.render() for c in self.cameras]
+        return self.last_images
+
+    def extract(self, images: list[EyeImage]) -> Measurement:
+        """Feature extraction from rendered images (pure numpy)."""
+        cfg = self.cfg
+        f = measure_eyes(
+            images, self.lut, self.rays, cfg.near, cfg.far, self.radius, self.container, cfg.min_pixels
+        )
+        n = len(self.object_ids)
+        head_px = int(f.eye_count[:, self.head_label].max())
+        return Measurement(
+            visible=f.visible[:n],
+            colour=f.colour[:n],
+            centre=f.centre[:n],
+            extent=f.extent[:n],
+            axis=f.axis[:n],
+            elongation=f.elongation[:n],
+            taper=f.taper[:n],
+            contact_colour=f.contact_colour[:n],
+            head_visible=bool(self.watch.caretaker_head) and head_px >= cfg.min_pixels,
+        )
+
+    def measure(self) -> Measurement:
+        return self.extract(self.render())

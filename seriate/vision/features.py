@@ -1,0 +1,349 @@
+"""Feature channels from one eye's image: pure numpy, vectorised over the segmentation labels.
+
+``measure_eyes`` turns the eyes' colour images, depth buffer and segmentation mask into per-object
+measurements (colour, 3D centre, extents, principal axis, taper, contact points of eq. 2),
+combining the eyes that see each object; ``encode_units`` maps a measurement to the external units of
+eq. 1 (six features x three components in [0, 1]); ``is_skin`` is the skin classifier. The
+choices are documented in docs/vision.md. No Python loop runs over objects or pixels: every
+per-object statistic is one ``np.add/maximum/minimum.reduceat`` over the pixels sorted by label.
+
+Labels: 0..n-1 are the watched objects, n..L-1 extra groups (e.g. the caretaker's head, which
+only needs a pixel count), L = "anything else" (table, background, bodies not watched).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+N_CONTACTS = 6  # eq. 2: N = 6 contact points on the object's outline
+_CONTACT_ANGLES = np.deg2rad(np.arange(N_CONTACTS) * 60.0)  # image directions, y up [rad]
+_CONTACT_DIRS = np.stack([np.cos(_CONTACT_ANGLES), np.sin(_CONTACT_ANGLES)], axis=1)  # (6, 2)
+_CONTACT_MARGIN = 1.5  # [px] beyond the outline's support line: always outside the silhouette
+Z_UP = np.array([0.0, 0.0, 1.0])
+
+
+class SegLut:
+    """Maps TinyRenderer segmentation values (body + ((link + 1) << 24)) to labels, vectorised."""
+
+    LINKS = 128  # columns per body: link + 1 < 128 (the mask's top byte, sign bit excluded)
+
+    def __init__(self, groups: list[list[tuple[int, int]]], n_objects: int):
+        """``groups[i]`` lists the (body, link) pairs of label i; the first ``n_objects`` are objects."""
+        self.n_objects = n_objects
+        self.n_labels = len(groups)
+        pairs = [(b, lk, i) for i, g in enumerate(groups) for (b, lk) in g]
+        if any(lk + 1 >= self.LINKS for _, lk, _ in pairs):
+            raise ValueError(f"link indices must be below {self.LINKS - 1}")
+        n_body = max([b for b, _, _ in pairs], default=0) + 1
+        # row = body, column = link + 1; one extra entry at the end: "other" (background too)
+        self.flat = np.full(n_body * self.LINKS + 1, self.n_labels, dtype=np.int16)
+        for b, lk, i in pairs:
+            self.flat[b * self.LINKS + lk + 1] = i
+
+    def __call__(self, seg: np.ndarray) -> np.ndarray:
+        seg = seg.reshape(-1)
+        key = ((seg & 0xFFFFFF) << 7) + (seg >> 24)  # body * 128 + link + 1, fits in int32
+        return np.take(self.flat, key, mode="clip")  # background and unknown bodies -> "other"
+
+
+@dataclass(frozen=True)
+class Rays:
+    """Per-pixel camera-frame ray factors: point = depth * (forward + ax * right + ay * up)."""
+
+    width: int
+    height: int
+    ax: np.ndarray  # (H*W,)
+    ay: np.ndarray  # (H*W,)
+    col: np.ndarray  # (H*W,) pixel column
+    yup: np.ndarray  # (H*W,) minus the pixel row (image y axis up)
+    dirs: np.ndarray  # (H*W, 3) (1, ax, ay): camera-frame ray over depth
+    pix2: np.ndarray  # (H*W, 2) (col, yup)
+
+    @classmethod
+    def make(cls, width: int, height: int, fov_deg: float) -> "Rays":
+        ty = np.tan(np.deg2rad(fov_deg) / 2.0)
+        tx = ty * width / height
+        cols, rows = np.meshgrid(np.arange(width), np.arange(height))
+        # TinyRenderer samples pixel (col, row) at NDC (2 col / W - 1, 1 - 2 (row + 1) / H)
+        # (measured: unprojected planes then match to micrometres; pixel centres do not).
+        ax = ((2.0 * cols / width) - 1.0) * tx
+        ay = (1.0 - 2.0 * (rows + 1.0) / height) * ty
+        ax, ay = ax.ravel(), ay.ravel()
+        col, yup = cols.ravel().astype(float), -rows.ravel().astype(float)
+        dirs = np.column_stack([np.ones_like(ax), ax, ay])
+        return cls(width, height, ax, ay, col, yup, dirs, np.column_stack([col, yup]))
+
+
+def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
+    """OpenGL depth-buffer values in [0, 1] to distances along the optical axis [m]."""
+    return far * near / (far - (far - near) * d)
+
+
+@dataclass
+class EyeMeasurement:
+    """Per-label measurements fused over the eyes. Arrays have L = number of labels rows."""
+
+    count: np.ndarray  # (L,) pixels, summed over the eyes that see the label
+    colour: np.ndarray  # (L, 3) mean RGB in [0, 1]
+    centre: np.ndarray  # (L, 3) world centre [m]
+    extent: np.ndarray  # (L, 3) world-axis extents of the visible surface [m]
+    axis: np.ndarray  # (L, 3) principal axis (unit, a_z >= 0)
+    elongation: np.ndarray  # (L,) 1 - lambda2 / lambda1 of the visible points' covariance
+    taper: np.ndarray  # (L,) (w_top - w_bottom) / (w_top + w_bottom), in [-1, 1]
+    contact_colour: np.ndarray  # (L, 3) mean colour at the N = 6 contact points (eq. 2)
+    contact_label: np.ndarray  # (E, L, 6) label under each contact point per eye, -1 off the image
+    eye_count: np.ndarray  # (E, L) pixels per eye
+    visible: np.ndarray  # (L,) bool: enough pixels and not embedded, in at least one eye
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of (..., 3) arrays (np.cross is slow on small arrays)."""
+    return np.stack(
+        [a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+         a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+         a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]],
+        axis=-1,
+    )
+
+
+def _horizontal_axes(forward: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal viewing direction d and lateral direction l = z x d of a camera."""
+    d = forward - forward[2] * Z_UP
+    if np.linalg.norm(d) < 1e-3:  # looking straight down or up: use the image's up direction
+        d = up - up[2] * Z_UP
+    d = d / np.linalg.norm(d)
+    return d, _cross(Z_UP, d)
+
+
+def principal_axis(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Major axis (L, 3) (unit, a_z >= 0) and elongation 1 - lambda2 / lambda1 of symmetric
+    positive semi-definite 3x3 matrices (L, 3, 3). The axis is the largest column of cov^32
+    (power iteration by repeated squaring: error ~ (lambda2 / lambda1)^32, and the axis only
+    matters when the elongation is large); lambda2 is the larger root of the characteristic
+    polynomial deflated by lambda1. Degenerate matrices give (0, 0, 1) and 0."""
+    tr = np.trace(cov, axis1=1, axis2=2)
+    ok = tr > 1e-18
+    c = cov / np.where(ok, tr, 1.0)[:, None, None]
+    k = c
+    for _ in range(4):
+        k = k @ k
+        k = k / np.maximum(np.abs(k).max(axis=(1, 2)), 1e-300)[:, None, None]
+    norms = (k * k).sum(axis=1)
+    rows = np.arange(cov.shape[0])
+    v = k[rows, :, np.argmax(norms, axis=1)]
+    nv = np.linalg.norm(v, axis=1)
+    ok &= nv > 0
+    axis = np.where(ok[:, None], v / np.where(nv > 0, nv, 1.0)[:, None], Z_UP)
+    axis *= np.where(axis[:, 2:3] < 0, -1.0, 1.0)
+    lam1 = ((c @ axis[:, :, None])[:, :, 0] * axis).sum(axis=1)
+    m2 = (c[:, 0, 0] * c[:, 1, 1] - c[:, 0, 1] ** 2 + c[:, 0, 0] * c[:, 2, 2] - c[:, 0, 2] ** 2
+          + c[:, 1, 1] * c[:, 2, 2] - c[:, 1, 2] ** 2)
+    s23 = 1.0 - lam1  # lambda2 + lambda3 (trace normalised to 1)
+    p23 = m2 - lam1 * s23  # lambda2 * lambda3
+    lam2 = 0.5 * (s23 + np.sqrt(np.maximum(s23**2 - 4.0 * p23, 0.0)))
+    elong = np.where(ok & (lam1 > 0), 1.0 - lam2 / np.where(lam1 > 0, lam1, 1.0), 0.0)
+    return axis, np.clip(elong, 0.0, 1.0)
+
+
+_PAIRS = ([0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2])  # upper triangle of a 3x3 matrix
+
+
+def measure_eyes(
+    images: list,
+    lut: SegLut,
+    rays: Rays,
+    near: float,
+    far: float,
+    radius: np.ndarray,
+    container: np.ndarray,
+    min_pixels: int,
+) -> EyeMeasurement:
+    """Measure every label in the eyes' images, in one pass over all eyes' pixels.
+
+    ``images``: objects with rgb (H, W, 4) uint8, depth (H, W), seg (H, W), eye, forward, up
+    (``camera.EyeImage``). ``radius`` (n,) [m], NaN = estimate from the image; ``container``
+    (n,) bool: objects others can be embedded in (cups). Per eye a label is seen when it has at
+    least ``min_pixels`` pixels and is not embedded; the estimates of the eyes that see it are
+    combined (pixel-weighted).
+    """
+    E, L = len(images), lut.n_labels
+    W, H = rays.width, rays.height
+    P = W * H
+    EL = E * L
+    seg = np.concatenate([im.seg.reshape(-1) for im in images]) if E > 1 else images[0].seg.reshape(-1)
+    lab_all = lut(seg)  # (E*P,) local labels, L = other
+    idx = np.flatnonzero(lab_all < L)
+    e = idx // P if E > 1 else np.zeros(idx.size, dtype=np.intp)
+    g = lab_all[idx] + (e * L).astype(np.int16)  # label per (eye, object), int16: radix sort
+    order = np.argsort(g, kind="stable")
+    idx, e, g = idx[order], e[order], g[order].astype(np.intp)
+    pix = idx - e * P
+    count = np.bincount(g, minlength=EL)
+    present = np.flatnonzero(count)
+    starts = (np.cumsum(count) - count)[present]
+
+    eyes = np.array([im.eye for im in images], dtype=float)
+    fw = np.array([im.forward for im in images], dtype=float)
+    up = np.array([im.up for im in images], dtype=float)
+    rt = _cross(fw, up)
+    origin = eyes.mean(axis=0)
+    d_h, l_h = _horizontal_axes(fw.mean(axis=0), up.mean(axis=0))
+    depth = np.concatenate([im.depth.reshape(-1) for im in images]) if E > 1 else images[0].depth.reshape(-1)
+    rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
+    z = linear_depth(depth[idx].astype(float), near, far)
+    cam = rays.dirs[pix] * z[:, None]  # (depth, right, up) in the camera frame [m]
+    m = idx.size
+    ext = np.empty((m, 8))
+    rel = ext[:, 0:3]  # p - origin [m]; pixels are sorted eye by eye
+    bounds = np.searchsorted(g, np.arange(E + 1) * L)
+    for k in range(E):  # (at most two eyes)
+        a, b = bounds[k], bounds[k + 1]
+        np.matmul(cam[a:b], np.stack([fw[k], rt[k], up[k]]), out=rel[a:b])
+        rel[a:b] += eyes[k] - origin
+    np.matmul(rel, np.column_stack([d_h, l_h]), out=ext[:, 3:5])
+    cy = rays.pix2[pix]
+    ext[:, 5:8] = cy @ _CONTACT_DIRS[:3].T
+    sm = np.empty((m, 14))
+    sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
+    sm[:, 3:6] = rel
+    np.multiply(rel, rel[:, 0:1], out=sm[:, 6:9])  # xx xy xz
+    np.multiply(rel[:, 1:3], rel[:, 1:2], out=sm[:, 9:11])  # yy yz
+    np.multiply(rel[:, 2], rel[:, 2], out=sm[:, 11])  # zz
+    sm[:, 12:14] = cy
+    hi = np.zeros((EL, 8))
+    lo = np.zeros((EL, 8))
+    sums = np.zeros((EL, 14))
+    if present.size:
+        hi[present] = np.maximum.reduceat(ext, starts, axis=0)
+        lo[present] = np.minimum.reduceat(ext, starts, axis=0)
+        sums[present] = np.add.reduceat(sm, starts, axis=0)
+    mean = sums / np.maximum(count, 1)[:, None]
+
+    # Location: centre from the near side of the visible surface plus the radius (docs/vision.md).
+    r = np.full(L, np.nan)
+    r[: radius.size] = radius
+    r = np.tile(r, E)
+    r = np.where(np.isfinite(r), r, 0.5 * (hi[:, 3] - lo[:, 3]))  # unknown: half the depth extent
+    t_c = 0.5 * (lo[:, 4] + hi[:, 4])
+    z_c = 0.5 * (lo[:, 2] + hi[:, 2])
+    centre = origin + (lo[:, 3] + r)[:, None] * d_h + t_c[:, None] * l_h  # d_h, l_h horizontal
+    centre[:, 2] = origin[2] + z_c
+
+    # Taper: mean lateral half-width of the top half against the bottom half (second pass).
+    key = 2 * g + (rel[:, 2] > z_c[g])
+    w = np.abs(ext[:, 4] - t_c[g])
+    wmean = (np.bincount(key, weights=w, minlength=2 * EL) / np.maximum(np.bincount(key, minlength=2 * EL), 1)).reshape(EL, 2)
+    den = wmean[:, 0] + wmean[:, 1]
+    taper = np.where(den > 0, (wmean[:, 1] - wmean[:, 0]) / np.where(den > 0, den, 1.0), 0.0)
+
+    # Contact points (eq. 2): just outside the silhouette's support line in 6 directions.
+    c2 = mean[:, 12:14]  # (EL, 2) centroid (col, yup)
+    support = np.concatenate([hi[:, 5:8], -lo[:, 5:8]], axis=1)  # (EL, 6)
+    along = support + _CONTACT_MARGIN - c2 @ _CONTACT_DIRS.T
+    pc = np.rint(c2[:, 0:1] + along * _CONTACT_DIRS[:, 0]).astype(np.intp)
+    pr = np.rint(-(c2[:, 1:2] + along * _CONTACT_DIRS[:, 1])).astype(np.intp)
+    inside = (pc >= 0) & (pc < W) & (pr >= 0) & (pr < H) & (count > 0)[:, None]
+    eye_of = np.repeat(np.arange(E), L)[:, None]
+    flat = np.where(inside, eye_of * P + pr * W + pc, 0)
+    contact_label = np.where(inside, lab_all[flat], -1)
+    n_in = inside.sum(axis=1)
+    csum = (rgb[flat, :3] * inside[..., None]).sum(axis=1)
+    obj_colour = mean[:, 0:3] * (1.0 / 255.0)
+    contact_colour = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], obj_colour)
+
+    # Per eye visibility (eq. 1): enough pixels, not embedded (all contacts on one container).
+    cont = np.zeros(L + 1, dtype=bool)
+    cont[: container.size] = container
+    rows = np.arange(EL)
+    owner = contact_label[rows, np.argmax(inside, axis=1)]  # label at the first valid contact
+    same = np.where(inside, contact_label == owner[:, None], True).all(axis=1)
+    own = np.tile(np.arange(L), E)
+    embedded = (n_in >= 3) & same & (owner >= 0) & cont[np.clip(owner, 0, L)] & (owner != own)
+    seen = ((count >= min_pixels) & ~embedded).reshape(E, L)
+
+    # Fuse the eyes that see each label, weighted by their pixel counts.
+    wts = np.where(seen, count.reshape(E, L), 0).astype(float)
+    tot = wts.sum(axis=0)
+    wn = (wts / np.where(tot > 0, tot, 1.0))[..., None]  # (E, L, 1)
+
+    def avg(x: np.ndarray) -> np.ndarray:
+        return (x.reshape(E, L, -1) * wn).sum(axis=0)
+
+    fs = (sums.reshape(E, L, -1) * seen[..., None]).sum(axis=0)  # pixel sums over the seeing eyes
+    fm = fs / np.where(tot > 0, tot, 1.0)[:, None]
+    cov = np.empty((L, 3, 3))
+    cov[:, _PAIRS[0], _PAIRS[1]] = fm[:, 6:12] - fm[:, 3:6][:, _PAIRS[0]] * fm[:, 3:6][:, _PAIRS[1]]
+    cov[:, _PAIRS[1], _PAIRS[0]] = cov[:, _PAIRS[0], _PAIRS[1]]
+    axis, elongation = principal_axis(cov)
+    return EyeMeasurement(
+        count=tot.astype(int),
+        colour=np.where((tot > 0)[:, None], fm[:, 0:3] * (1.0 / 255.0), obj_colour.reshape(E, L, 3).max(axis=0)),
+        centre=avg(centre),
+        extent=avg(hi[:, :3] - lo[:, :3]),
+        axis=axis,
+        elongation=elongation,
+        taper=avg(taper)[:, 0],
+        contact_colour=avg(contact_colour),
+        contact_label=contact_label.reshape(E, L, N_CONTACTS),
+        eye_count=count.reshape(E, L),
+        visible=tot > 0,
+    )
+
+
+def encode_units(
+    colour: np.ndarray,
+    centre: np.ndarray,
+    velocity: np.ndarray,
+    extent: np.ndarray,
+    axis: np.ndarray,
+    elongation: np.ndarray,
+    taper: np.ndarray,
+    visible: np.ndarray,
+    cfg,
+) -> np.ndarray:
+    """External units of eq. 1, (n, 6, 3) in [0, 1]; rows of invisible objects are zero.
+
+    colour: mean RGB; location: centre over cfg's workspace box; motion: |v| per world axis over
+    cfg.max_speed (0 speed -> 0); size: world-axis extents over cfg.max_size; shape: (aspect
+    = ez / (ez + max(ex, ey)), elongation, 0.5 + 0.5 * taper_gain * taper); rotation:
+    0.5 + 0.5 * elongation * principal axis.
+    """
+    lo = np.asarray(cfg.workspace_min, dtype=float)
+    hi = np.asarray(cfg.workspace_max, dtype=float)
+    n = colour.shape[0]
+    u = np.empty((n, 6, 3))
+    u[:, 0] = colour
+    u[:, 1] = (centre - lo) / (hi - lo)
+    u[:, 2] = np.abs(velocity) / cfg.max_speed
+    u[:, 3] = extent / cfg.max_size
+    ez, eh = extent[:, 2], np.maximum(extent[:, 0], extent[:, 1])
+    u[:, 4, 0] = np.where(ez + eh > 0, ez / np.where(ez + eh > 0, ez + eh, 1.0), 0.5)
+    u[:, 4, 1] = elongation
+    u[:, 4, 2] = 0.5 + 0.5 * cfg.taper_gain * taper
+    u[:, 5] = 0.5 + 0.5 * elongation[:, None] * axis
+    u = np.clip(np.nan_to_num(u, nan=0.0), 0.0, 1.0)
+    u[~visible] = 0.0  # eq. 1
+    return u
+
+
+def is_skin(colour: np.ndarray, cfg) -> np.ndarray:
+    """Skin classifier on the colour feature (n, 3): HSV hue in [0, skin_hue_max] deg, saturation
+    in [skin_sat_min, skin_sat_max], value >= skin_val_min. Hue and saturation do not change when
+    shading scales the colour, so lit (camera) and true (ground-truth) colours classify alike."""
+    mx = colour.max(axis=1)
+    mn = colour.min(axis=1)
+    c = mx - mn
+    sat = np.where(mx > 0, c / np.where(mx > 0, mx, 1.0), 0.0)
+    r, g, b = colour[:, 0], colour[:, 1], colour[:, 2]
+    red_max = (r >= g) & (r >= b) & (c > 0)
+    hue = np.where(red_max, 60.0 * (g - b) / np.where(c > 0, c, 1.0), -1.0)  # [deg], red sector
+    return (
+        red_max
+        & (hue >= 0.0)
+        & (hue <= cfg.skin_hue_max)
+        & (sat >= cfg.skin_sat_min)
+        & (sat <= cfg.skin_sat_max)
+        & (mx >= cfg.skin_val_min)
+    )

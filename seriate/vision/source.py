@@ -1,0 +1,125 @@
+"""What both frame sources share: the frame clock, motion from successive frames, assembly.
+
+A source (``CameraSource`` in ``eyes.py``, ``GroundTruthSource`` in ``ground_truth.py``) measures
+per-object colour, centre, extents, principal axis, taper and contact colour; ``FrameSource``
+turns them into a :class:`FeatureFrame` (eqs. 1, 2) and keeps the previous frame's centres for
+the motion channel. ``poll(t)`` returns a frame when one is due at ``cfg.fps`` of simulated time.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from .camera import check_frame_rate, pose_axes
+from .config import CameraConfig
+from .features import encode_units, is_skin
+from .frame import FeatureFrame
+from .watch import Watch
+
+
+@dataclass
+class Measurement:
+    """Per-object measurements of one frame, (n, ...) arrays; rows of invisible objects unused."""
+
+    visible: np.ndarray  # (n,) bool
+    colour: np.ndarray  # (n, 3) [0, 1]
+    centre: np.ndarray  # (n, 3) world [m]
+    extent: np.ndarray  # (n, 3) world-axis extents [m]
+    axis: np.ndarray  # (n, 3) principal axis, unit, a_z >= 0
+    elongation: np.ndarray  # (n,) [0, 1]
+    taper: np.ndarray  # (n,) [-1, 1]
+    contact_colour: np.ndarray  # (n, 3) [0, 1], eq. 2
+    head_visible: bool  # the caretaker's head is in view
+    velocity: np.ndarray | None = None  # (n, 3) [m/s]; None = from successive frames
+
+
+class FrameSource(ABC):
+    """Base of the frame sources: subclasses implement ``measure() -> Measurement``."""
+
+    label = "camera"
+
+    def __init__(self, watch: Watch, cfg: CameraConfig, time_step: float):
+        check_frame_rate(cfg.fps, time_step)
+        self.watch, self.cfg, self.time_step = watch, cfg, time_step
+        self.client = watch.client
+        self.object_ids = tuple(o.object_id for o in watch.objects)
+        self.kinds = tuple(o.kind for o in watch.objects)
+        self._next_t: float | None = None
+        self._prev_t: float | None = None
+        self._prev_centre = np.full((len(self.object_ids), 3), np.nan)
+
+    @abstractmethod
+    def measure(self) -> Measurement:
+        """Per-object measurements of the simulator's current state."""
+
+    def poll(self, t: float) -> FeatureFrame | None:
+        """A frame if one is due at simulated time ``t`` [s] (every 1 / fps), else None."""
+        period = 1.0 / self.cfg.fps
+        if self._next_t is None:
+            self._next_t = t
+        if t + 0.5 * self.time_step < self._next_t:
+            return None
+        while self._next_t <= t + 0.5 * self.time_step:
+            self._next_t += period
+        return self.capture(t)
+
+    def capture(self, t: float) -> FeatureFrame:
+        """The frame for the simulator's current state at time ``t`` [s]."""
+        m = self.measure()
+        vis = m.visible
+        if m.velocity is not None:
+            vel = m.velocity
+        else:  # motion from successive frames; 0 for an object just come into view
+            dt = (t - self._prev_t) if self._prev_t is not None else 0.0
+            known = vis & np.all(np.isfinite(self._prev_centre), axis=1) & (dt > 0)
+            vel = np.where(known[:, None], (m.centre - self._prev_centre) / (dt if dt > 0 else 1.0), 0.0)
+        self._prev_t = t
+        self._prev_centre = np.where(vis[:, None], m.centre, np.nan)
+        return assemble(self, t, m, vel)
+
+
+def assemble(src: FrameSource, t: float, m: Measurement, velocity: np.ndarray) -> FeatureFrame:
+    cfg, vis = src.cfg, m.visible
+    units = encode_units(
+        m.colour, m.centre, velocity, m.extent, m.axis, m.elongation, m.taper, vis, cfg
+    )  # eq. 1
+    motion = units[:, 2]
+    ctx = motion[vis].mean(axis=0) if vis.any() else np.zeros(3)  # eq. 2, all objects in view
+    origin, direction = gaze_ray(src) if m.head_visible else (np.full(3, np.nan), np.full(3, np.nan))
+    return FeatureFrame(
+        t=float(t),
+        object_ids=src.object_ids,
+        kinds=src.kinds,
+        visible=vis.copy(),
+        units=units,
+        colour_context=np.where(vis[:, None], np.clip(m.contact_colour, 0.0, 1.0), 0.0),
+        motion_context=np.where(vis[:, None], ctx[None, :], 0.0),
+        skin=is_skin(m.colour, cfg) & vis,
+        positions=np.where(vis[:, None], m.centre, np.nan),
+        gaze_origin=origin,
+        gaze_direction=direction,
+        source=src.label,
+    )
+
+
+def link_pose(client: int, body: int, link: int) -> tuple[tuple, tuple]:
+    """World pose (position, quaternion) of a link's URDF frame (base: its inertial frame)."""
+    if link < 0:
+        return p.getBasePositionAndOrientation(body, physicsClientId=client)
+    st = p.getLinkState(body, link, computeForwardKinematics=1, physicsClientId=client)
+    return st[4], st[5]
+
+
+def gaze_ray(src: FrameSource) -> tuple[np.ndarray, np.ndarray]:
+    """The caretaker's gaze: origin between its eyes, direction the mean optical axis (unit)."""
+    eyes = src.watch.caretaker_eyes
+    if not eyes:
+        return np.full(3, np.nan), np.full(3, np.nan)
+    poses = [pose_axes(*link_pose(src.client, e.body_id, e.link_index), e.name) for e in eyes]
+    origin = np.mean([q[0] for q in poses], axis=0)
+    d = np.sum([q[1] for q in poses], axis=0)
+    return origin, d / np.linalg.norm(d)

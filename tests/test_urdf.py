@@ -269,7 +269,7 @@ def test_eye_frames_are_cameras_outside_the_head(scale):
     data = model.createData()
     robot = humanoid.build(scale)
     rng = np.random.default_rng(7)
-    head_links = ("head", "left_eye", "right_eye", "left_pupil", "right_pupil")
+    head_links = ("head", "left_eye", "right_eye")
     for trial in range(20):
         q = np.zeros(model.nq) if trial == 0 else rng.uniform(model.lowerPositionLimit,
                                                               model.upperPositionLimit)

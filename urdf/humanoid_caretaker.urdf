@@ -116,15 +116,8 @@
       <geometry><sphere radius="0.013"/></geometry>
       <material name="eye_white"/>
     </visual>
-  </link>
-  <link name="left_pupil">
-    <inertial>
-      <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
-      <mass value="0.0005"/>
-      <inertia ixx="5.4079999999999995e-09" ixy="0" ixz="0" iyy="5.4079999999999995e-09" iyz="0" izz="5.4079999999999995e-09"/>
-    </inertial>
     <visual>
-      <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
+      <origin xyz="-0.0062 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.0052"/></geometry>
       <material name="pupil"/>
     </visual>
@@ -147,15 +140,8 @@
       <geometry><sphere radius="0.013"/></geometry>
       <material name="eye_white"/>
     </visual>
-  </link>
-  <link name="right_pupil">
-    <inertial>
-      <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
-      <mass value="0.0005"/>
-      <inertia ixx="5.4079999999999995e-09" ixy="0" ixz="0" iyy="5.4079999999999995e-09" iyz="0" izz="5.4079999999999995e-09"/>
-    </inertial>
     <visual>
-      <origin xyz="-0.0057 0 0" rpy="0 0 0"/>
+      <origin xyz="-0.0062 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.0052"/></geometry>
       <material name="pupil"/>
     </visual>
@@ -383,10 +369,6 @@
       <geometry><cylinder radius="0.07" length="0.4"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.2" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.07" length="0.4"/></geometry>
-    </collision>
   </link>
   <link name="left_shank">
     <inertial>
@@ -399,10 +381,6 @@
       <geometry><cylinder radius="0.05" length="0.42"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.21" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.42"/></geometry>
-    </collision>
   </link>
   <link name="left_foot">
     <inertial>
@@ -415,10 +393,6 @@
       <geometry><box size="0.24 0.09 0.05"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.24 0.09 0.05"/></geometry>
-    </collision>
   </link>
   <link name="right_thigh">
     <inertial>
@@ -431,10 +405,6 @@
       <geometry><cylinder radius="0.07" length="0.4"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.2" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.07" length="0.4"/></geometry>
-    </collision>
   </link>
   <link name="right_shank">
     <inertial>
@@ -447,10 +417,6 @@
       <geometry><cylinder radius="0.05" length="0.42"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.21" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.42"/></geometry>
-    </collision>
   </link>
   <link name="right_foot">
     <inertial>
@@ -463,10 +429,6 @@
       <geometry><box size="0.24 0.09 0.05"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.24 0.09 0.05"/></geometry>
-    </collision>
   </link>
   <joint name="torso_yaw" type="revolute">
     <parent link="pelvis"/>
@@ -707,16 +669,6 @@
     <axis xyz="0 1.0 0"/>
     <limit lower="-0.7" upper="0.7" effort="80.0" velocity="3.0"/>
     <dynamics damping="0.8" friction="0"/>
-  </joint>
-  <joint name="left_pupil_joint" type="fixed">
-    <parent link="left_eye"/>
-    <child link="left_pupil"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-  </joint>
-  <joint name="right_pupil_joint" type="fixed">
-    <parent link="right_eye"/>
-    <child link="right_pupil"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
   </joint>
   <joint name="left_palm_joint" type="fixed">
     <parent link="left_hand"/>

@@ -116,15 +116,8 @@
       <geometry><sphere radius="0.0078"/></geometry>
       <material name="eye_white"/>
     </visual>
-  </link>
-  <link name="left_pupil">
-    <inertial>
-      <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
-      <mass value="0.00010799999999999998"/>
-      <inertia ixx="4.205260799999999e-10" ixy="0" ixz="0" iyy="4.205260799999999e-10" iyz="0" izz="4.205260799999999e-10"/>
-    </inertial>
     <visual>
-      <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
+      <origin xyz="-0.0037199999999999998 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.00312"/></geometry>
       <material name="pupil"/>
     </visual>
@@ -147,15 +140,8 @@
       <geometry><sphere radius="0.0078"/></geometry>
       <material name="eye_white"/>
     </visual>
-  </link>
-  <link name="right_pupil">
-    <inertial>
-      <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
-      <mass value="0.00010799999999999998"/>
-      <inertia ixx="4.205260799999999e-10" ixy="0" ixz="0" iyy="4.205260799999999e-10" iyz="0" izz="4.205260799999999e-10"/>
-    </inertial>
     <visual>
-      <origin xyz="-0.00342 0 0" rpy="0 0 0"/>
+      <origin xyz="-0.0037199999999999998 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.00312"/></geometry>
       <material name="pupil"/>
     </visual>
@@ -383,10 +369,6 @@
       <geometry><cylinder radius="0.042" length="0.24"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.042" length="0.24"/></geometry>
-    </collision>
   </link>
   <link name="left_shank">
     <inertial>
@@ -399,10 +381,6 @@
       <geometry><cylinder radius="0.03" length="0.252"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.126" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="0.252"/></geometry>
-    </collision>
   </link>
   <link name="left_foot">
     <inertial>
@@ -415,10 +393,6 @@
       <geometry><box size="0.144 0.054 0.03"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0.03 0 -0.033" rpy="0 0 0"/>
-      <geometry><box size="0.144 0.054 0.03"/></geometry>
-    </collision>
   </link>
   <link name="right_thigh">
     <inertial>
@@ -431,10 +405,6 @@
       <geometry><cylinder radius="0.042" length="0.24"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.042" length="0.24"/></geometry>
-    </collision>
   </link>
   <link name="right_shank">
     <inertial>
@@ -447,10 +417,6 @@
       <geometry><cylinder radius="0.03" length="0.252"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.126" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="0.252"/></geometry>
-    </collision>
   </link>
   <link name="right_foot">
     <inertial>
@@ -463,10 +429,6 @@
       <geometry><box size="0.144 0.054 0.03"/></geometry>
       <material name="body"/>
     </visual>
-    <collision>
-      <origin xyz="0.03 0 -0.033" rpy="0 0 0"/>
-      <geometry><box size="0.144 0.054 0.03"/></geometry>
-    </collision>
   </link>
   <joint name="torso_yaw" type="revolute">
     <parent link="pelvis"/>
@@ -707,16 +669,6 @@
     <axis xyz="0 1.0 0"/>
     <limit lower="-0.7" upper="0.7" effort="10.367999999999999" velocity="3.0"/>
     <dynamics damping="0.10368" friction="0"/>
-  </joint>
-  <joint name="left_pupil_joint" type="fixed">
-    <parent link="left_eye"/>
-    <child link="left_pupil"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-  </joint>
-  <joint name="right_pupil_joint" type="fixed">
-    <parent link="right_eye"/>
-    <child link="right_pupil"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
   </joint>
   <joint name="left_palm_joint" type="fixed">
     <parent link="left_hand"/>

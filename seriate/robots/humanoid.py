@@ -163,6 +163,7 @@ class _Builder:
         return (self.L(xyz[0]), self.L(xyz[1]), self.L(xyz[2]))
 
     def link(self, name, mass, main: Shape, visuals=(), collide=True, rgba=BODY_RGBA, mat="body"):
+        """A link whose inertia is that of the solid ``main`` shape."""
         vis = [main, *visuals]
         col = [main] if collide else []
         self.links.append(Link(name, solid(mass, main), vis, col, rgba, mat))
@@ -222,15 +223,12 @@ def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
         pan_link, eye = f"{side}_eye_pan_link", EYE_LINK[side]
         b.links.append(_sphere_link(pan_link, M(d.m_eye * 0.5), r_eye))
         ball = Shape("sphere", (r_eye,), (-r_eye - L(0.002), 0.0, 0.0))
-        b.links.append(Link(eye, solid(M(d.m_eye), ball), [ball], [], EYE_RGBA, "eye_white"))
-        pupil = Shape("sphere", (0.4 * r_eye,), (-0.4 * r_eye - L(0.0005), 0.0, 0.0))
-        b.links.append(
-            Link(f"{side}_pupil", solid(M(d.m_eye * 0.05), pupil), [pupil], [], PUPIL_RGBA, "pupil")
-        )
+        pupil = Shape("sphere", (0.4 * r_eye,), (-0.4 * r_eye - L(0.001), 0.0, 0.0),
+                      material="pupil", rgba=PUPIL_RGBA)
+        b.links.append(Link(eye, solid(M(d.m_eye), ball), [ball, pupil], [], EYE_RGBA, "eye_white"))
         xyz = P(d.eye_forward, sign * d.eye_half_spacing, d.eye_height)
         b.revolute(f"{side}_eye_pan", "eye_pan", "head", pan_link, xyz)
         b.revolute(f"{side}_eye_tilt", "eye_tilt", pan_link, eye, (0, 0, 0))
-        b.fixed(f"{side}_pupil_joint", eye, f"{side}_pupil", (0, 0, 0), (0, 0, 0))
 
     # arms: shoulder pitch, roll, yaw; elbow; wrist yaw, pitch, roll (shaping the hand)
     for side in SIDES:
@@ -275,16 +273,17 @@ def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
         b.revolute(j[6], "wrist_roll", wl[1], HAND_LINK[side], (0, 0, 0), side)
         b.fixed(f"{side}_palm_joint", HAND_LINK[side], PALM_LINK[side], palm_xyz, rpy_from_matrix(rot))
 
-    # legs: hip pitch, knee, ankle (the base is held at the hips; no ground contact is modelled)
+    # legs: hip pitch, knee, ankle. The base is held at the hips and ground contact is not
+    # modelled (paper, section 4), so the legs have no collision shapes.
     for side in SIDES:
         sign = 1.0 if side == "left" else -1.0
         hip, knee, ankle = LEG_JOINTS[side]
         thigh = Shape("cylinder", (L(0.07), L(d.thigh)), P(0, 0, -d.thigh / 2))
-        b.link(f"{side}_thigh", M(d.m_thigh), thigh)
+        b.link(f"{side}_thigh", M(d.m_thigh), thigh, collide=False)
         shank = Shape("cylinder", (L(0.05), L(d.shank)), P(0, 0, -d.shank / 2))
-        b.link(f"{side}_shank", M(d.m_shank), shank)
+        b.link(f"{side}_shank", M(d.m_shank), shank, collide=False)
         foot = Shape("box", P(0.24, 0.09, 0.05), P(0.05, 0, -(d.ankle_height - 0.025)))
-        b.link(f"{side}_foot", M(d.m_foot), foot)
+        b.link(f"{side}_foot", M(d.m_foot), foot, collide=False)
         b.revolute(hip, "hip_pitch", "pelvis", f"{side}_thigh", P(0, sign * d.hip_half_width, 0))
         b.revolute(knee, "knee", f"{side}_thigh", f"{side}_shank", P(0, 0, -d.thigh))
         b.revolute(ankle, "ankle", f"{side}_shank", f"{side}_foot", P(0, 0, -d.shank))

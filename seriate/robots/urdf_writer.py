@@ -24,12 +24,15 @@ ZERO: Vec3 = (0.0, 0.0, 0.0)
 @dataclass(frozen=True)
 class Shape:
     """One primitive: ``kind`` is "box" (size = full extents), "cylinder" (size = (radius,
-    length), axis along local Z) or "sphere" (size = (radius,)), placed at ``xyz``/``rpy``."""
+    length), axis along local Z) or "sphere" (size = (radius,)), placed at ``xyz``/``rpy``
+    in the link frame."""
 
     kind: str
     size: tuple[float, ...]
     xyz: Vec3 = ZERO
     rpy: Vec3 = ZERO
+    material: str | None = None  # visual only: overrides the link's material (name, rgba)
+    rgba: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -197,7 +200,7 @@ def _link(link: Link) -> list[str]:
             "    <visual>",
             f"      {_origin(s.xyz, s.rpy)}",
             f"      <geometry>{_geometry(s)}</geometry>",
-            f'      <material name="{link.material}"/>',
+            f'      <material name="{s.material or link.material}"/>',
             "    </visual>",
         ]
     for s in link.collisions:
@@ -237,13 +240,15 @@ def to_urdf(robot: Robot) -> str:
         lines.append("-->")
     lines.append(f'<robot name="{robot.name}">')
     seen: dict[str, tuple] = {}
-    for link in robot.links:
-        if link.material in seen:
-            if seen[link.material] != link.rgba:
-                raise ValueError(f"material {link.material!r} used with two colours")
+    named = [(ln.material, ln.rgba) for ln in robot.links]
+    named += [(s.material, s.rgba) for ln in robot.links for s in ln.visuals if s.material]
+    for name, rgba in named:
+        if name in seen:
+            if seen[name] != rgba:
+                raise ValueError(f"material {name!r} used with two colours")
             continue
-        seen[link.material] = link.rgba
-        lines.append(f'  <material name="{link.material}"><color rgba="{_vec(link.rgba)}"/></material>')
+        seen[name] = rgba
+        lines.append(f'  <material name="{name}"><color rgba="{_vec(rgba)}"/></material>')
     for link in robot.links:
         lines += _link(link)
     for j in robot.joints:

@@ -312,18 +312,37 @@ def test_palm_frames_face_the_body_in_the_zero_pose():
         assert abs(palm.translation[1]) < abs(hand.translation[1])  # on the body side
 
 
+def _z_extent(shape, oMl) -> tuple[float, float]:
+    """Lowest and highest z [m] of a visual shape, its link at pose ``oMl``."""
+    from seriate.robots.urdf_writer import rpy_matrix
+
+    r = oMl.rotation @ rpy_matrix(shape.rpy)
+    c = oMl.act(np.array(shape.xyz))[2]
+    if shape.kind == "sphere":
+        half = shape.size[0]
+    elif shape.kind == "box":
+        half = float(np.abs(r[2]) @ (np.array(shape.size) / 2))
+    else:  # cylinder along local z
+        rad, length = shape.size
+        half = abs(r[2, 2]) * length / 2 + math.hypot(r[2, 0], r[2, 1]) * rad
+    return c - half, c + half
+
+
 @pytest.mark.parametrize("rel,scale", [(robots.CARETAKER_FILE, 1.0), (robots.CHILD_FILE, 0.6)])
-def test_standing_height(client, rel, scale):
-    body = _load(client, rel)
+def test_standing_height(rel, scale):
+    model = pin.buildModelFromUrdf(str(URDF_DIR / rel))
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, np.zeros(model.nq))
     lo, hi = [], []
-    for i in range(-1, p.getNumJoints(body, physicsClientId=client)):
-        a, b = p.getAABB(body, i, physicsClientId=client)
-        lo.append(a[2])
-        hi.append(b[2])
+    for link in humanoid.build(scale).links:
+        for shape in link.visuals:
+            a, b = _z_extent(shape, data.oMf[model.getFrameId(link.name)])
+            lo.append(a)
+            hi.append(b)
+    assert -min(lo) == pytest.approx(scale * humanoid.AdultDimensions().hip_height, abs=1e-9)
     height = max(hi) - min(lo)
-    assert height == pytest.approx(robots.standing_height(scale), abs=0.01)
-    assert height == pytest.approx(1.7 * scale, rel=0.03)
-    p.removeBody(body, physicsClientId=client)
+    assert height == pytest.approx(robots.standing_height(scale), abs=1e-9)
+    assert height == pytest.approx(1.7 * scale, rel=0.01)
 
 
 def test_hands_are_skin_coloured():

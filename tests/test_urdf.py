@@ -404,3 +404,44 @@ def test_cup_colours_distinct_saturated_not_skin():
         assert hue_gap >= 15.0, (c, hue_gap)  # not orange, beige or skin pink
         for d in rgbs[i + 1 :]:
             assert np.linalg.norm(c - d) >= 0.3
+
+
+def _frame_after(rel: str, moves: dict[str, float], frame: str):
+    model = pin.buildModelFromUrdf(str(URDF_DIR / rel))
+    data = model.createData()
+    q = np.zeros(model.nq)
+    for name, value in moves.items():
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(model, data, q)
+    return data.oMf[model.getFrameId(frame)]
+
+
+@pytest.mark.parametrize(
+    "rel,moves,frame,origin_of,check",
+    [
+        # the signs docs/robots.md documents
+        (robots.CHILD_FILE, {"left_shoulder_pitch": -1.5}, "left_hand", "left_shoulder_pitch_link",
+         lambda d: d[0] > 0.2 and abs(d[2]) < 0.05),  # raised forward to horizontal
+        (robots.CHILD_FILE, {"right_shoulder_pitch": -1.5}, "right_hand", "right_shoulder_pitch_link",
+         lambda d: d[0] > 0.2),
+        (robots.CHILD_FILE, {"left_shoulder_roll": 1.5}, "left_hand", "left_shoulder_pitch_link",
+         lambda d: d[1] > 0.2),  # abducted to the left
+        (robots.CHILD_FILE, {"right_shoulder_roll": -1.5}, "right_hand", "right_shoulder_pitch_link",
+         lambda d: d[1] < -0.2),  # abducted to the right
+        (robots.CHILD_FILE, {"left_elbow": -1.5}, "left_hand", "left_forearm",
+         lambda d: d[0] > 0.05),  # forearm bent forward
+        (robots.CHILD_FILE, {"torso_pitch": 0.5}, "head", "torso_yaw_link",
+         lambda d: d[0] > 0.1),  # leans forward
+        (robots.CHILD_FILE, {"neck_yaw": 0.5}, "left_eye", "head",
+         lambda d: d[1] > 0.03),  # turning left moves the eyes to the left
+        (robots.ROBOTA_FILE, {"shoulder_flexion": 1.5}, "hand", "base",
+         lambda d: d[0] > 0.15),
+        (robots.ROBOTA_FILE, {"shoulder_abduction": 1.5}, "hand", "base",
+         lambda d: d[1] < -0.15),  # right arm: away from the body
+        (robots.ROBOTA_FILE, {"elbow_flexion": 1.5}, "hand", "forearm",
+         lambda d: d[0] > 0.05),
+    ],
+)
+def test_documented_joint_directions(rel, moves, frame, origin_of, check):
+    d = _frame_after(rel, moves, frame).translation - _frame_after(rel, moves, origin_of).translation
+    assert check(d), d

@@ -99,7 +99,9 @@ HALF_SECTOR = math.pi / cups.N_WALLS  # [rad] turn putting rim corners against w
 
 @pytest.mark.parametrize("small,large,yaw", [(0, 1, 0.0), (2, 3, HALF_SECTOR), (1, 3, 0.0),
                                              (3, 4, HALF_SECTOR), (4, 5, 0.0), (4, 5, HALF_SECTOR)])
-def test_larger_cup_upside_down_over_smaller_covers_it_or_rests_on_its_rim(scene, small, large, yaw):
+def test_larger_cup_upside_down_over_smaller_covers_it_or_rests_on_its_rim(
+    scene, small, large, yaw
+):
     ss, sl = robots.cup_spec(small), robots.cup_spec(large)
     expect = cups.inverted_rest_height(small, large, yaw)  # [m] rim above the ground; 0: covers
     scene.add(small, (0.0, 0.0, 0.0), p.getQuaternionFromEuler((0.0, 0.0, yaw)))
@@ -116,7 +118,9 @@ def test_larger_cup_upside_down_over_smaller_covers_it_or_rests_on_its_rim(scene
         assert pl[2] - sl.floor_top > ps[2] + ss.height
     else:  # a tower standing on the small cup's rim, clear of the ground
         assert rim > 0.001
-        assert p.getContactPoints(scene.bodies[small], scene.bodies[large], physicsClientId=scene.cid)
+        touching = p.getContactPoints(scene.bodies[small], scene.bodies[large],
+                                      physicsClientId=scene.cid)
+        assert touching
     assert np.linalg.norm((ps - pl)[:2]) < 0.003
     before = pl.copy()
     scene.run(1.0)

@@ -18,7 +18,7 @@ import pytest
 
 from seriate import robots
 from seriate.control.robot_model import RobotModel
-from seriate.errors import ModelFileError
+from seriate.errors import ConfigError, ModelFileError
 from seriate.paths import REPO_ROOT
 from seriate.robots import cups, humanoid
 
@@ -73,8 +73,10 @@ def test_committed_files_equal_generator_output():
 
 
 def test_generator_is_byte_identical_on_rerun(tmp_path):
-    first = {p_.relative_to(tmp_path / "a"): p_.read_bytes() for p_ in robots.write_all(tmp_path / "a")}
-    second = {p_.relative_to(tmp_path / "b"): p_.read_bytes() for p_ in robots.write_all(tmp_path / "b")}
+    def written(d):
+        return {f.relative_to(d): f.read_bytes() for f in robots.write_all(d)}
+
+    first, second = written(tmp_path / "a"), written(tmp_path / "b")
     assert first == second
     assert len(first) == 3 + cups.N_CUP_SIZES
 
@@ -153,8 +155,8 @@ def test_humanoid_names(client, rel):
             "right_palm"}
     assert want <= set(links)
     for side in humanoid.SIDES:
-        assert p.getJointInfo(body, links[robots.HAND_LINK[side]], physicsClientId=client)[1].decode() \
-            == f"{side}_wrist_roll"
+        info = p.getJointInfo(body, links[robots.HAND_LINK[side]], physicsClientId=client)
+        assert info[1].decode() == f"{side}_wrist_roll"
         assert robots.ARM_JOINTS[side][-1] == f"{side}_wrist_roll"
     groups = (robots.TRUNK_JOINTS + robots.HEAD_JOINTS + sum(robots.EYE_JOINTS.values(), ())
               + sum(robots.ARM_JOINTS.values(), ()) + sum(robots.LEG_JOINTS.values(), ()))
@@ -258,7 +260,8 @@ def _inside(shape, point) -> bool:
     if shape.kind == "sphere":
         return bool(np.linalg.norm(local) < shape.size[0])
     if shape.kind == "cylinder":
-        return bool(math.hypot(local[0], local[1]) < shape.size[0] and abs(local[2]) < shape.size[1] / 2)
+        radial = math.hypot(local[0], local[1])
+        return bool(radial < shape.size[0] and abs(local[2]) < shape.size[1] / 2)
     return bool(np.all(np.abs(local) < np.array(shape.size) / 2))
 
 
@@ -278,7 +281,8 @@ def test_eye_frames_are_cameras_outside_the_head(scale):
             eye = data.oMf[model.getFrameId(robots.EYE_LINK[side])]
             if trial == 0:  # zero pose: looking straight ahead (+X), image up = +Z
                 np.testing.assert_allclose(eye.rotation, np.eye(3), atol=1e-12)
-                assert eye.translation[0] > 0 and np.sign(eye.translation[1]) == (1 if side == "left" else -1)
+                assert eye.translation[0] > 0
+                assert np.sign(eye.translation[1]) == (1 if side == "left" else -1)
             for link in robot.links:
                 if link.name not in head_links:
                     continue
@@ -388,8 +392,12 @@ def test_cup_sizes_nest_with_clearance():
             assert t.floor_top + 0.001 + s.height < t.height - 0.001, (k, j)
             # upright on k, j's bottom edge covers k's rim
             assert t.base_radius > s.rim_radius + 0.001, (k, j)
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError, match="0..7"):
         robots.cup_spec(cups.N_CUP_SIZES)
+    with pytest.raises(ConfigError):
+        robots.cup_spec(-1)
+    with pytest.raises(ConfigError):
+        humanoid.build(5.0)
 
 
 def test_cup_colours_distinct_saturated_not_skin():
@@ -422,12 +430,12 @@ def _frame_after(rel: str, moves: dict[str, float], frame: str):
         # the signs docs/robots.md documents
         (robots.CHILD_FILE, {"left_shoulder_pitch": -1.5}, "left_hand", "left_shoulder_pitch_link",
          lambda d: d[0] > 0.2 and abs(d[2]) < 0.05),  # raised forward to horizontal
-        (robots.CHILD_FILE, {"right_shoulder_pitch": -1.5}, "right_hand", "right_shoulder_pitch_link",
-         lambda d: d[0] > 0.2),
+        (robots.CHILD_FILE, {"right_shoulder_pitch": -1.5}, "right_hand",
+         "right_shoulder_pitch_link", lambda d: d[0] > 0.2),
         (robots.CHILD_FILE, {"left_shoulder_roll": 1.5}, "left_hand", "left_shoulder_pitch_link",
          lambda d: d[1] > 0.2),  # abducted to the left
-        (robots.CHILD_FILE, {"right_shoulder_roll": -1.5}, "right_hand", "right_shoulder_pitch_link",
-         lambda d: d[1] < -0.2),  # abducted to the right
+        (robots.CHILD_FILE, {"right_shoulder_roll": -1.5}, "right_hand",
+         "right_shoulder_pitch_link", lambda d: d[1] < -0.2),  # abducted to the right
         (robots.CHILD_FILE, {"left_elbow": -1.5}, "left_hand", "left_forearm",
          lambda d: d[0] > 0.05),  # forearm bent forward
         (robots.CHILD_FILE, {"torso_pitch": 0.5}, "head", "torso_yaw_link",
@@ -443,5 +451,6 @@ def _frame_after(rel: str, moves: dict[str, float], frame: str):
     ],
 )
 def test_documented_joint_directions(rel, moves, frame, origin_of, check):
-    d = _frame_after(rel, moves, frame).translation - _frame_after(rel, moves, origin_of).translation
+    d = _frame_after(rel, moves, frame).translation
+    d = d - _frame_after(rel, moves, origin_of).translation
     assert check(d), d

@@ -20,7 +20,8 @@ from seriate.robots import all_urdfs, write_all  # noqa: E402
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=REPO / "urdf", help="output folder (default: urdf/)")
+    ap.add_argument("--out", type=Path, default=REPO / "urdf",
+                    help="output folder (default: urdf/)")
     ap.add_argument("--check", action="store_true", help="compare instead of writing")
     args = ap.parse_args(argv)
     if args.check:

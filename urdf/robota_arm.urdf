@@ -6,13 +6,13 @@
   Joints: shoulder_flexion, shoulder_abduction, shoulder_rotation, elbow_flexion, wrist_rotation.
 -->
 <robot name="robota_arm">
-  <material name="robota_body"><color rgba="0.92 0.92 0.9 1.0"/></material>
-  <material name="robota_skin"><color rgba="0.93 0.74 0.6 1.0"/></material>
+  <material name="robota_body"><color rgba="0.92 0.92 0.9 1"/></material>
+  <material name="robota_skin"><color rgba="0.93 0.74 0.6 1"/></material>
   <link name="base">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="7.499999999999999e-06" ixy="0" ixz="0" iyy="7.499999999999999e-06" iyz="0" izz="7.499999999999999e-06"/>
+      <inertia ixx="7.5e-06" ixy="0" ixz="0" iyy="7.5e-06" iyz="0" izz="7.5e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -24,21 +24,21 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="4.0000000000000003e-07" ixy="0" ixz="0" iyy="4.0000000000000003e-07" iyz="0" izz="4.0000000000000003e-07"/>
+      <inertia ixx="4e-07" ixy="0" ixz="0" iyy="4e-07" iyz="0" izz="4e-07"/>
     </inertial>
   </link>
   <link name="shoulder_abduction_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="4.0000000000000003e-07" ixy="0" ixz="0" iyy="4.0000000000000003e-07" iyz="0" izz="4.0000000000000003e-07"/>
+      <inertia ixx="4e-07" ixy="0" ixz="0" iyy="4e-07" iyz="0" izz="4e-07"/>
     </inertial>
   </link>
   <link name="upper_arm">
     <inertial>
       <origin xyz="0 0 -0.05" rpy="0 0 0"/>
       <mass value="0.06"/>
-      <inertia ixx="5.216000000000001e-05" ixy="0" ixz="0" iyy="5.216000000000001e-05" iyz="0" izz="4.319999999999999e-06"/>
+      <inertia ixx="5.216e-05" ixy="0" ixz="0" iyy="5.216e-05" iyz="0" izz="4.32e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.05" rpy="0 0 0"/>
@@ -59,7 +59,7 @@
     <inertial>
       <origin xyz="0 0 -0.045" rpy="0 0 0"/>
       <mass value="0.04"/>
-      <inertia ixx="2.81664e-05" ixy="0" ixz="0" iyy="2.81664e-05" iyz="0" izz="2.3328000000000003e-06"/>
+      <inertia ixx="2.81664e-05" ixy="0" ixz="0" iyy="2.81664e-05" iyz="0" izz="2.3328e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.045" rpy="0 0 0"/>
@@ -75,7 +75,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="1.416666666666667e-06" ixy="0" ixz="0" iyy="1.8541666666666672e-06" iyz="0" izz="6.041666666666669e-07"/>
+      <inertia ixx="1.41666666666667e-06" ixy="0" ixz="0" iyy="1.85416666666667e-06" iyz="0" izz="6.04166666666667e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -91,40 +91,40 @@
     <parent link="base"/>
     <child link="shoulder_flexion_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 -1.0 0"/>
-    <limit lower="-0.5" upper="3.0" effort="0.4" velocity="5.0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="-0.5" upper="3" effort="0.4" velocity="5"/>
     <dynamics damping="0.001" friction="0"/>
   </joint>
   <joint name="shoulder_abduction" type="revolute">
     <parent link="shoulder_flexion_link"/>
     <child link="shoulder_abduction_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="-1.0 0 0"/>
-    <limit lower="-0.2" upper="1.6" effort="0.4" velocity="5.0"/>
+    <axis xyz="-1 0 0"/>
+    <limit lower="-0.2" upper="1.6" effort="0.4" velocity="5"/>
     <dynamics damping="0.001" friction="0"/>
   </joint>
   <joint name="shoulder_rotation" type="revolute">
     <parent link="shoulder_abduction_link"/>
     <child link="upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1.0"/>
-    <limit lower="-1.5" upper="1.5" effort="0.3" velocity="6.0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.5" upper="1.5" effort="0.3" velocity="6"/>
     <dynamics damping="0.001" friction="0"/>
   </joint>
   <joint name="elbow_flexion" type="revolute">
     <parent link="upper_arm"/>
     <child link="forearm"/>
     <origin xyz="0 0 -0.1" rpy="0 0 0"/>
-    <axis xyz="0 -1.0 0"/>
-    <limit lower="0" upper="2.3" effort="0.3" velocity="6.0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0" upper="2.3" effort="0.3" velocity="6"/>
     <dynamics damping="0.001" friction="0"/>
   </joint>
   <joint name="wrist_rotation" type="revolute">
     <parent link="forearm"/>
     <child link="hand"/>
     <origin xyz="0 0 -0.11" rpy="0 0 0"/>
-    <axis xyz="0 0 1.0"/>
-    <limit lower="-1.5" upper="1.5" effort="0.1" velocity="8.0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.5" upper="1.5" effort="0.1" velocity="8"/>
     <dynamics damping="0.001" friction="0"/>
   </joint>
 </robot>

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
 from .urdf_writer import Joint, Link, Robot, Shape, rpy_from_matrix, solid, to_urdf
 
 SIDES = ("left", "right")
@@ -94,6 +95,8 @@ class AdultDimensions:
     palm_width: float = 0.085
     palm_thickness: float = 0.03
     finger_length: float = 0.08
+    wrist_gap: float = 0.01  # wrist joint centre to the top of the palm
+    thumb: tuple[float, float, float] = (0.022, 0.022, 0.06)  # box; beside the palm, at +X
     thigh: float = 0.40
     shank: float = 0.42
     ankle_height: float = 0.08
@@ -108,6 +111,8 @@ class AdultDimensions:
     m_foot: float = 1.0
     m_eye: float = 0.01
     m_small: float = 0.1  # intermediate links between the axes of a 2- or 3-DOF joint group
+    m_wrist_link: float = 0.05  # intermediate links of the wrist
+    m_frame: float = 0.001  # the palm frames' links (fixed to the hand)
 
     @property
     def hip_height(self) -> float:
@@ -188,7 +193,7 @@ class _Builder:
 def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
     """The humanoid at ``scale`` (1.0 = adult caretaker, 0.6 = child) as a :class:`Robot`."""
     if not (0.1 <= scale <= 2.0):
-        raise ValueError(f"humanoid scale {scale} outside 0.1..2.0")
+        raise ConfigError(f"humanoid scale {scale} outside 0.1..2.0")
     d = AdultDimensions()
     b = _Builder(scale, d)
     L, M, P = b.L, b.M, b.P
@@ -244,34 +249,37 @@ def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
         b.link(f"{side}_forearm", M(d.m_forearm), fore)
         wl = [f"{side}_wrist_yaw_link", f"{side}_wrist_pitch_link"]
         for n in wl:
-            b.links.append(_sphere_link(n, M(0.05), L(0.02)))
-        # hand: palm facing the body (-Y on the left, +Y on the right), fingers down
-        hand_z = d.palm_length + d.finger_length
-        hand_box = Shape("box", P(d.palm_width, d.palm_thickness, hand_z), P(0, 0, -0.01 - hand_z / 2))
+            b.links.append(_sphere_link(n, M(d.m_wrist_link), L(0.02)))
+        # hand: palm facing the body (-Y on the left, +Y on the right), fingers down, thumb
+        # forward; its inertia is that of one box around palm and fingers
+        top, hand_z = d.wrist_gap, d.palm_length + d.finger_length
+        hand_box = Shape("box", P(d.palm_width, d.palm_thickness, hand_z),
+                         P(0, 0, -top - hand_z / 2))
         palm = Shape("box", P(d.palm_width, d.palm_thickness, d.palm_length),
-                     P(0, 0, -0.01 - d.palm_length / 2))
+                     P(0, 0, -top - d.palm_length / 2))
         fingers = Shape("box", P(d.palm_width * 0.94, d.palm_thickness * 0.75, d.finger_length),
-                        P(0, 0, -0.01 - d.palm_length - d.finger_length / 2))
-        thumb = Shape("box", P(0.022, 0.022, 0.06),
-                      P(d.palm_width / 2 + 0.011, -sign * 0.006, -0.01 - 0.06))
-        hand = Link(HAND_LINK[side], solid(M(d.m_hand), hand_box), [palm, fingers, thumb],
-                    [palm, fingers, thumb], SKIN_RGBA, "skin")
-        b.links.append(hand)
+                        P(0, 0, -top - d.palm_length - d.finger_length / 2))
+        tx, ty, tz = d.thumb
+        thumb = Shape("box", P(*d.thumb), P(d.palm_width / 2 + tx / 2, -sign * ty / 4, -top - tz))
+        shapes = [palm, fingers, thumb]
+        b.links.append(Link(HAND_LINK[side], solid(M(d.m_hand), hand_box), shapes, shapes,
+                            SKIN_RGBA, "skin"))
         # palm frame: +X out of the palm (-Y sign), +Z towards the fingertips (-Z)
         rot = np.column_stack([(0.0, -sign, 0.0), (-sign, 0.0, 0.0), (0.0, 0.0, -1.0)])
-        b.links.append(_sphere_link(PALM_LINK[side], M(0.001), L(0.005)))
-        b.links[-1].material, b.links[-1].rgba = "skin", SKIN_RGBA
-        palm_xyz = P(0, -sign * d.palm_thickness / 2, -0.01 - d.palm_length / 2)
+        b.links.append(_sphere_link(PALM_LINK[side], M(d.m_frame), L(0.005)))
+        palm_xyz = P(0, -sign * d.palm_thickness / 2, -top - d.palm_length / 2)
 
         shoulder = P(0, sign * d.shoulder_half_width, d.shoulder_height)
         b.revolute(j[0], "shoulder_pitch", "torso", names[0], shoulder, side)
         b.revolute(j[1], "shoulder_roll", names[0], names[1], (0, 0, 0), side)
         b.revolute(j[2], "shoulder_yaw", names[1], f"{side}_upper_arm", (0, 0, 0), side)
-        b.revolute(j[3], "elbow", f"{side}_upper_arm", f"{side}_forearm", P(0, 0, -d.upper_arm), side)
+        elbow = P(0, 0, -d.upper_arm)
+        b.revolute(j[3], "elbow", f"{side}_upper_arm", f"{side}_forearm", elbow, side)
         b.revolute(j[4], "wrist_yaw", f"{side}_forearm", wl[0], P(0, 0, -d.forearm), side)
         b.revolute(j[5], "wrist_pitch", wl[0], wl[1], (0, 0, 0), side)
         b.revolute(j[6], "wrist_roll", wl[1], HAND_LINK[side], (0, 0, 0), side)
-        b.fixed(f"{side}_palm_joint", HAND_LINK[side], PALM_LINK[side], palm_xyz, rpy_from_matrix(rot))
+        b.fixed(f"{side}_palm_joint", HAND_LINK[side], PALM_LINK[side], palm_xyz,
+                rpy_from_matrix(rot))
 
     # legs: hip pitch, knee, ankle. The base is held at the hips and ground contact is not
     # modelled (paper, section 4), so the legs have no collision shapes.
@@ -293,7 +301,7 @@ def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
 
 
 def _order_joints(b: _Builder) -> None:
-    """Put the revolute joints in HUMANOID_JOINTS order (fixed joints after their parents)."""
+    """Put the revolute joints in HUMANOID_JOINTS order, the fixed joints last."""
     rank = {n: i for i, n in enumerate(HUMANOID_JOINTS)}
     rev = sorted((j for j in b.joints if j.kind == "revolute"), key=lambda j: rank[j.name])
     if tuple(j.name for j in rev) != HUMANOID_JOINTS:
@@ -312,7 +320,8 @@ def standing_height(scale: float) -> float:
 def _comment(scale: float, d: AdultDimensions) -> str:
     return f"""Generated by tools/generate_urdf.py (seriate.robots.humanoid); do not edit by hand.
 30-DOF humanoid of Marian & Billard, section 4, at scale {scale:g} (standing height
-{standing_height(scale):.3f} m; hip height {scale * d.hip_height:.3f} m). Base link pelvis, fixed at the hips.
+{standing_height(scale):.3f} m; hip height {scale * d.hip_height:.3f} m).
+Base link pelvis, fixed at the hips.
 Robot frame: faces +X, +Y = its left, +Z up.
 Eye links left_eye / right_eye are camera frames: optical axis = +X, image up = +Z.
 Palm links left_palm / right_palm: +X = outward palm normal (approach), +Z = towards fingertips.

@@ -73,12 +73,15 @@ def build(name: str = "robota_arm") -> Robot:
              material="robota_body", rgba=ROBOTA_RGBA),
     ]
     upper = Shape("cylinder", (r, d.upper_arm), (0.0, 0.0, -d.upper_arm / 2))
-    links.append(Link("upper_arm", solid(d.m_upper_arm, upper), [upper, Shape("sphere", (r * 1.2,))],
-                      [upper], ROBOTA_RGBA, "robota_body"))
+    joint_ball = Shape("sphere", (r * 1.2,))
+    links.append(Link("upper_arm", solid(d.m_upper_arm, upper), [upper, joint_ball], [upper],
+                      ROBOTA_RGBA, "robota_body"))
     fore = Shape("cylinder", (r * 0.9, d.forearm), (0.0, 0.0, -d.forearm / 2))
-    links.append(Link("forearm", solid(d.m_forearm, fore), [fore], [fore], ROBOTA_RGBA, "robota_body"))
+    links.append(Link("forearm", solid(d.m_forearm, fore), [fore], [fore], ROBOTA_RGBA,
+                      "robota_body"))
     hand = Shape("box", (0.025, 0.01, d.hand))  # centred on the hand frame
-    links.append(Link("hand", solid(d.m_hand, hand), [hand], [hand], ROBOTA_HAND_RGBA, "robota_skin"))
+    links.append(Link("hand", solid(d.m_hand, hand), [hand], [hand], ROBOTA_HAND_RGBA,
+                      "robota_skin"))
 
     chain = [
         ("shoulder_flexion", "base", "shoulder_flexion_link", (0.0, 0.0, 0.0)),

@@ -2,8 +2,7 @@
 
 The robot descriptions (``humanoid.py``, ``robota.py``, ``cups.py``) build a :class:`Robot` of
 :class:`Link` and :class:`Joint` values; :func:`to_urdf` turns it into URDF text. Numbers are
-printed as the shortest text that reads back as the same double, so the same description gives
-byte-identical files.
+printed with 15 significant digits, so the same description gives byte-identical files.
 
 Inertias are those of solid primitives of uniform density about their centre of mass
 (:func:`box_inertia`, :func:`cylinder_inertia`, :func:`sphere_inertia`) and :func:`compound`
@@ -151,12 +150,12 @@ def compound(shapes: list[Shape], density: float) -> Inertial:
 
 
 def num(x: float) -> str:
-    """A number as URDF text: the shortest text that reads back as the same double (so rotations
-    such as pi/2 stay exact), no negative zero, values below 1e-15 as 0."""
+    """A number as URDF text: 15 significant digits (so 0.6 * 0.0535 prints as 0.0321 and pi / 2
+    is off by < 1e-15), no negative zero, values below 1e-15 as 0."""
     x = float(x)
     if abs(x) < 1e-15:
         return "0"
-    return repr(x)
+    return format(x, ".15g")
 
 
 def _vec(v) -> str:

@@ -12,7 +12,7 @@ import pybullet_data
 import pytest
 
 from seriate import robots
-from seriate.robots import cups
+from seriate.robots import cups, loading
 from seriate.paths import REPO_ROOT
 
 DT = 1.0 / 240.0  # [s]
@@ -30,8 +30,7 @@ class Scene:
 
     def add(self, k: int, xyz, orn=UPRIGHT) -> int:
         path = REPO_ROOT / "urdf" / robots.cup_file(k)
-        self.bodies[k] = p.loadURDF(str(path), xyz, orn, flags=p.URDF_USE_INERTIA_FROM_FILE,
-                                    physicsClientId=self.cid)
+        self.bodies[k] = loading.load(path, xyz, orn, fixed_base=False, client=self.cid)
         return self.bodies[k]
 
     def run(self, seconds: float) -> None:
@@ -40,11 +39,7 @@ class Scene:
 
     def frame(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Cup ``k``'s link frame (origin at the underside of its floor), not its inertial frame."""
-        b = self.bodies[k]
-        pos, orn = p.getBasePositionAndOrientation(b, physicsClientId=self.cid)
-        local = p.getDynamicsInfo(b, -1, physicsClientId=self.cid)[3:5]
-        pos, orn = p.multiplyTransforms(pos, orn, *p.invertTransform(*local))
-        return np.array(pos), np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return loading.link_frame(self.bodies[k], -1, self.cid)
 
     def speed(self, k: int) -> float:
         v, w = p.getBaseVelocity(self.bodies[k], physicsClientId=self.cid)
@@ -157,8 +152,17 @@ def _nest_five(scene: Scene) -> list[np.ndarray]:
     return [scene.frame(k)[0] for k in range(5)]
 
 
-def test_five_cups_nest_in_size_order_and_stay(scene):
-    first = _nest_five(scene)
+@pytest.fixture(scope="module")
+def five_nested():
+    """A scene in which five cups were nested, and the frames right after they settled."""
+    s = Scene()
+    frames = _nest_five(s)
+    yield s, frames
+    s.close()
+
+
+def test_five_cups_nest_in_size_order_and_stay(five_nested):
+    scene, first = five_nested
     for k in range(4):
         _assert_inside(scene, k, k + 1)
     for k in range(5):
@@ -168,12 +172,11 @@ def test_five_cups_nest_in_size_order_and_stay(scene):
         assert np.linalg.norm(scene.frame(k)[0] - first[k]) < 5e-4
 
 
-def test_nesting_is_deterministic():
-    a, b = Scene(), Scene()
+def test_nesting_is_deterministic(five_nested):
+    again = Scene()
     try:
-        fa, fb = _nest_five(a), _nest_five(b)
+        frames = _nest_five(again)
     finally:
-        a.close()
-        b.close()
-    for x, y in zip(fa, fb):
+        again.close()
+    for x, y in zip(five_nested[1], frames):
         assert np.array_equal(x, y)

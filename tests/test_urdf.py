@@ -20,12 +20,11 @@ from seriate import robots
 from seriate.control.robot_model import RobotModel
 from seriate.errors import ConfigError, ModelFileError
 from seriate.paths import REPO_ROOT
-from seriate.robots import cups, humanoid
+from seriate.robots import cups, humanoid, loading
 
 URDF_DIR = REPO_ROOT / "urdf"
 ROBOT_FILES = (robots.CARETAKER_FILE, robots.CHILD_FILE, robots.ROBOTA_FILE)
 ALL_FILES = tuple(robots.all_urdfs())
-FLAGS = p.URDF_USE_INERTIA_FROM_FILE
 
 
 @pytest.fixture(scope="module")
@@ -36,17 +35,12 @@ def client():
 
 
 def _load(client, rel: str, path: Path | None = None) -> int:
-    fixed = not rel.startswith("cups/")
-    return p.loadURDF(str(path or URDF_DIR / rel), useFixedBase=fixed, flags=FLAGS,
-                      physicsClientId=client)
+    return loading.load(path or URDF_DIR / rel, fixed_base=not rel.startswith("cups/"),
+                        client=client)
 
 
 def _link_index(client, body: int) -> dict[str, int]:
-    """PyBullet link index of every link name (-1 = base)."""
-    out = {p.getBodyInfo(body, physicsClientId=client)[0].decode(): -1}
-    for i in range(p.getNumJoints(body, physicsClientId=client)):
-        out[p.getJointInfo(body, i, physicsClientId=client)[12].decode()] = i
-    return out
+    return loading.link_indices(body, client)
 
 
 def _printed(capfd) -> str:
@@ -138,6 +132,21 @@ def test_truncated_or_missing_urdf_raises_model_file_error(tmp_path):
         RobotModel.from_urdf(tmp_path / "nope.urdf")
     shutil.copy(src, tmp_path / "ok.urdf")
     assert len(RobotModel.from_urdf(tmp_path / "ok.urdf").joint_names) == 30
+
+
+def test_pybullet_loader_raises_model_file_error(client, tmp_path):
+    src = URDF_DIR / robots.cup_file(0)
+    cut = tmp_path / "cup_truncated.urdf"
+    cut.write_bytes(src.read_bytes()[:300])
+    with pytest.raises(ModelFileError, match="malformed"):
+        loading.load(cut, fixed_base=False, client=client)
+    with pytest.raises(ModelFileError, match="does not exist"):
+        loading.load(tmp_path / "nope.urdf", fixed_base=False, client=client)
+    body = loading.load(src, (1.0, 2.0, 0.5), fixed_base=False, client=client)
+    pos, rot = loading.link_frame(body, -1, client)  # the link frame, not the centre of mass
+    np.testing.assert_allclose(pos, (1.0, 2.0, 0.5), atol=1e-12)
+    np.testing.assert_allclose(rot, np.eye(3), atol=1e-12)
+    p.removeBody(body, physicsClientId=client)
 
 
 # ----------------------------------------------------------------------------- names, limits
@@ -234,17 +243,8 @@ def test_pybullet_and_pinocchio_agree_on_every_link_frame(client, rel):
         pin.framesForwardKinematics(model, data, q)
         for name, idx in links.items():
             oMf = data.oMf[model.getFrameId(name, pin.BODY)]
-            if idx < 0:
-                pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=client)
-                # base: the inertial frame is reported; take it back to the link frame
-                li = p.getDynamicsInfo(body, -1, physicsClientId=client)[3:5]
-                pos, orn = p.multiplyTransforms(pos, orn, *p.invertTransform(*li))
-            else:
-                st = p.getLinkState(body, idx, computeForwardKinematics=True,
-                                    physicsClientId=client)
-                pos, orn = st[4], st[5]
-            r_pb = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-            worst_pos = max(worst_pos, float(np.abs(np.array(pos) - oMf.translation).max()))
+            pos, r_pb = loading.link_frame(body, idx, client)
+            worst_pos = max(worst_pos, float(np.abs(pos - oMf.translation).max()))
             worst_rot = max(worst_rot, float(np.linalg.norm(pin.log3(r_pb.T @ oMf.rotation))))
     assert worst_pos < 1e-6 and worst_rot < 1e-6, (worst_pos, worst_rot)
     p.removeBody(body, physicsClientId=client)

@@ -62,12 +62,21 @@ def frustum_directions(forward: np.ndarray, up: np.ndarray, fov_deg: float, aspe
 class EyeCamera:
     """The camera of one eye link (``body_id``, ``link_index``) of the simulation ``client``."""
 
-    def __init__(self, client: int, body_id: int, link_index: int, name: str, cfg: CameraConfig):
+    def __init__(
+        self, client: int, body_id: int, link_index: int, name: str, cfg: CameraConfig,
+        probe_bodies: tuple[int, ...] = (),
+    ):
+        """``probe_bodies``: bodies rays do not see (collision filter mask 0, e.g. the robots),
+        checked for clearance with closest-point queries instead."""
         check_resolution(cfg.width, cfg.height)
         self.client, self.body_id, self.link_index, self.name, self.cfg = (
             client, body_id, link_index, name, cfg,
         )
+        self.probe_bodies = tuple(probe_bodies)
         self.aspect = cfg.width / cfg.height
+        ty = np.tan(np.deg2rad(cfg.fov) / 2.0)
+        self.cos_view = 1.0 / np.sqrt(1.0 + ty**2 * (1.0 + self.aspect**2))  # frustum corner angle
+        self._probe = p.createCollisionShape(p.GEOM_SPHERE, radius=cfg.near_clearance, physicsClientId=client)
         self.projection = p.computeProjectionMatrixFOV(
             cfg.fov, self.aspect, cfg.near, cfg.far, physicsClientId=client
         )
@@ -114,6 +123,20 @@ class EyeCamera:
                 self._refuse(eye, out, d_out, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
             if d_in < d_out - 1e-6:
                 self._refuse(eye, back, d_in, "around the eye: the eye is inside it")
+        for body in self.probe_bodies:
+            pts = p.getClosestPoints(
+                bodyA=-1, bodyB=body, distance=0.0, collisionShapeA=self._probe,
+                collisionShapePositionA=eye.tolist(), physicsClientId=self.client,
+            )
+            for pt in pts:
+                if (body, pt[4]) == own:
+                    continue
+                v = np.asarray(pt[6]) - eye
+                dist = float(np.linalg.norm(v))
+                if pt[8] < -c:  # penetration deeper than the probe's radius: the eye is inside
+                    self._refuse(eye, (body, pt[4]), 0.0, "around the eye: the eye is inside it")
+                if v @ forward > self.cos_view * dist:
+                    self._refuse(eye, (body, pt[4]), dist, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
 
     def _refuse(self, eye: np.ndarray, hit, dist: float, what: str) -> None:
         raise VisionError(

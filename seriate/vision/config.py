@@ -43,8 +43,8 @@ class CameraConfig:
     taper_gain: float = param(
         5.0, lo=0.1, hi=100.0, doc="gain on the relative top/bottom width difference (shape unit 3)"
     )
-    light_ambient: float = param(0.6, lo=0.0, hi=1.0, doc="TinyRenderer ambient light coefficient")
-    light_diffuse: float = param(0.4, lo=0.0, hi=1.0, doc="TinyRenderer diffuse light coefficient")
+    light_ambient: float = param(0.9, lo=0.0, hi=1.0, doc="TinyRenderer ambient light coefficient")
+    light_diffuse: float = param(0.2, lo=0.0, hi=1.0, doc="TinyRenderer diffuse light coefficient")
     skin_hue_max: float = param(50.0, lo=0.0, hi=180.0, unit="deg", doc="skin: hue in [0, this]")
     skin_sat_min: float = param(0.12, lo=0.0, hi=1.0, doc="skin: HSV saturation at least this")
     skin_sat_max: float = param(0.65, lo=0.0, hi=1.0, doc="skin: HSV saturation at most this")

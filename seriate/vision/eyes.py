@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pybullet as p
 
 from .camera import EyeCamera, EyeImage
 from .config import CameraConfig
-from .features import Rays, SegLut, measure_eyes
+from .features import EyeMeasurement, Rays, SegLut, measure_eyes
 from .source import FrameSource, Measurement
 from .watch import Watch
 
@@ -18,16 +19,25 @@ class CameraSource(FrameSource):
 
     def __init__(self, watch: Watch, cfg: CameraConfig, time_step: float):
         super().__init__(watch, cfg, time_step)
-        self.cameras = [EyeCamera(watch.client, e.body_id, e.link_index, e.name, cfg) for e in watch.child_eyes]
+        self.cameras = [
+            EyeCamera(watch.client, e.body_id, e.link_index, e.name, cfg, watch.robot_bodies)
+            for e in watch.child_eyes
+        ]
         n = len(watch.objects)
         groups = [[(o.body_id, o.link_index)] for o in watch.objects]
         groups.append([(h.body_id, h.link_index) for h in watch.caretaker_head])
+        taken = {pair for g in groups for pair in g}
+        groups.append([
+            (b, lk) for b in watch.robot_bodies
+            for lk in range(-1, p.getNumJoints(b, physicsClientId=watch.client)) if (b, lk) not in taken
+        ])  # the "robot" label
         self.head_label = n
         self.lut = SegLut(groups, n)
         self.rays = Rays.make(cfg.width, cfg.height, cfg.fov)
         self.radius = np.array([o.radius for o in watch.objects], dtype=float)
         self.container = np.array([o.kind == "cup" for o in watch.objects], dtype=bool)
         self.last_images: list[EyeImage] = []
+        self.last_measurement: EyeMeasurement | None = None  # of the last frame, all labels
 
     def render(self) -> list[EyeImage]:
         """Render every eye (no feature extraction)."""
@@ -40,6 +50,7 @@ class CameraSource(FrameSource):
         f = measure_eyes(
             images, self.lut, self.rays, cfg.near, cfg.far, self.radius, self.container, cfg.min_pixels
         )
+        self.last_measurement = f
         n = len(self.object_ids)
         head_px = int(f.eye_count[:, self.head_label].max())
         return Measurement(

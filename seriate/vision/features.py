@@ -195,7 +195,7 @@ def measure_eyes(
     z = linear_depth(depth[idx].astype(float), near, far)
     cam = rays.dirs[pix] * z[:, None]  # (depth, right, up) in the camera frame [m]
     m = idx.size
-    ext = np.empty((m, 8))
+    ext = np.empty((m, 9))
     rel = ext[:, 0:3]  # p - origin [m]; pixels are sorted eye by eye
     bounds = np.searchsorted(g, np.arange(E + 1) * L)
     for k in range(E):  # (at most two eyes)
@@ -205,6 +205,7 @@ def measure_eyes(
     np.matmul(rel, np.column_stack([d_h, l_h]), out=ext[:, 3:5])
     cy = rays.pix2[pix]
     ext[:, 5:8] = cy @ _CONTACT_DIRS[:3].T
+    ext[:, 8] = z  # depth along the optical axis [m]
     sm = np.empty((m, 14))
     sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
     sm[:, 3:6] = rel
@@ -212,8 +213,8 @@ def measure_eyes(
     np.multiply(rel[:, 1:3], rel[:, 1:2], out=sm[:, 9:11])  # yy yz
     np.multiply(rel[:, 2], rel[:, 2], out=sm[:, 11])  # zz
     sm[:, 12:14] = cy
-    hi = np.zeros((EL, 8))
-    lo = np.zeros((EL, 8))
+    hi = np.zeros((EL, 9))
+    lo = np.zeros((EL, 9))
     sums = np.zeros((EL, 14))
     if present.size:
         hi[present] = np.maximum.reduceat(ext, starts, axis=0)
@@ -253,14 +254,18 @@ def measure_eyes(
     obj_colour = mean[:, 0:3] * (1.0 / 255.0)
     contact_colour = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], obj_colour)
 
-    # Per eye visibility (eq. 1): enough pixels, not embedded (all contacts on one container).
+    # Per eye visibility (eq. 1): enough pixels and not embedded. Embedded: at least 3 contact
+    # points on containers (cups) other than itself, none on the scene ("other": table,
+    # background), and a container nearer to the eye there than the object's nearest pixel (its
+    # front wall is in front: a cup merely standing before a larger one is not embedded).
     cont = np.zeros(L + 1, dtype=bool)
     cont[: container.size] = container
-    rows = np.arange(EL)
-    owner = contact_label[rows, np.argmax(inside, axis=1)]  # label at the first valid contact
-    same = np.where(inside, contact_label == owner[:, None], True).all(axis=1)
-    own = np.tile(np.arange(L), E)
-    embedded = (n_in >= 3) & same & (owner >= 0) & cont[np.clip(owner, 0, L)] & (owner != own)
+    own = np.tile(np.arange(L), E)[:, None]
+    on_cont = inside & cont[np.where(inside, contact_label, L)] & (contact_label != own)
+    on_scene = inside & (contact_label == L)
+    c_depth = linear_depth(depth[flat].astype(float), near, far)
+    nearer = on_cont & (c_depth < lo[:, 8:9])
+    embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
     seen = ((count >= min_pixels) & ~embedded).reshape(E, L)
 
     # Fuse the eyes that see each label, weighted by their pixel counts.

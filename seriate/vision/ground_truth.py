@@ -12,7 +12,10 @@ fast parameter sweeps of the model; it is not what the child sees. Per object:
   (negative when upside down); 0 for hands;
 - visibility (eq. 1): the centre inside one eye's view frustum, a clear line of sight from that
   eye to its centre or its top (first ray hit is the object itself, or nothing), and, for a cup,
-  not nested (centre inside another cup's volume);
+  not nested (centre inside another cup's volume). Rays do not see bodies whose collision filter
+  mask is 0 (the world's robots), so occlusion by an arm is not detected here, only by the
+  cameras;
+- the caretaker's head is seen when its centre or its lower half's centre is in an eye's view;
 - colour context (eq. 2): the true colour of what rays from the eye hit at N = 6 points just
   outside the object's projected bounding sphere (background: white, as TinyRenderer's).
 """
@@ -138,9 +141,12 @@ class GroundTruthSource(FrameSource):
         top = centre + np.c_[np.zeros((n, 2)), 0.45 * extent[:, 2]]
         owners = [(o.body_id, o.link_index) for o in objs]
         heads = self.watch.caretaker_head
-        head_c = np.array(
-            [0.5 * np.add(*p.getAABB(h.body_id, h.link_index, physicsClientId=self.client)) for h in heads]
-        ).reshape(-1, 3)
+        head_pts = []  # centre and the lower half's centre of each head link's box
+        for h in heads:
+            lo, hi = (np.asarray(v, float) for v in p.getAABB(h.body_id, h.link_index, physicsClientId=self.client))
+            c = 0.5 * (lo + hi)
+            head_pts += [c, c - np.array([0.0, 0.0, 0.25 * (hi[2] - lo[2])])]
+        head_c = np.array(head_pts).reshape(-1, 3)
         seen_by = np.full(n, -1)
         head_seen = False
         eyes = []
@@ -152,7 +158,7 @@ class GroundTruthSource(FrameSource):
             seen_by = np.where((seen_by < 0) & in_view & los, k, seen_by)
             if len(head_c):
                 hv = self._eye_view(eye, f, u, head_c) & self._line_of_sight(
-                    eye, head_c, [(h.body_id, h.link_index) for h in heads]
+                    eye, head_c, [(h.body_id, h.link_index) for h in heads for _ in range(2)]
                 )
                 head_seen = head_seen or bool(hv.any())
         visible = (seen_by >= 0) & ~self._nested(centre, extent)

@@ -64,7 +64,7 @@ def _link(robot, name: str, robot_name: str) -> int:
 def objects_from_scene(scene) -> list[ObjectRef]:
     """Cups ``cup0``.. (smallest first) then the hands of both robots, from a ``seriate.world`` Scene."""
     refs: list[ObjectRef] = []
-    for cup in sorted(scene.cups, key=lambda c: c.k):
+    for cup in sorted(scene.cups, key=lambda c: c.index):
         spec = cup.spec
         refs.append(
             ObjectRef(

@@ -25,13 +25,18 @@ class LinkRef:
 class Watch:
     """objects: watched objects, in FeatureFrame order; child_eyes: the cameras (1 or 2);
     caretaker_head: links whose pixels mean "the caretaker's head is in view" (may be empty);
-    caretaker_eyes: the caretaker's eye links, whose poses give the gaze ray (may be empty)."""
+    caretaker_eyes: the caretaker's eye links, whose poses give the gaze ray (may be empty);
+    robot_bodies: the robots' bodies. Rays do not see them (collision filter mask 0), so the eyes
+    check their clearance with closest-point queries; in the images their links other than the
+    watched ones form one "robot" label (an object surrounded by robot and cup pixels can be
+    embedded in the cup, one bordered by the table cannot)."""
 
     client: int
     objects: tuple[ObjectRef, ...]
     child_eyes: tuple[LinkRef, ...]
     caretaker_head: tuple[LinkRef, ...] = ()
     caretaker_eyes: tuple[LinkRef, ...] = ()
+    robot_bodies: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         ids = [o.object_id for o in self.objects]
@@ -60,4 +65,5 @@ def watch_from_scene(scene, eyes: str = "both") -> Watch:
         child_eyes=tuple(_robot_link(child, "child", f"{s}_eye") for s in sides),
         caretaker_head=(_robot_link(caretaker, "caretaker", "head"),),
         caretaker_eyes=tuple(_robot_link(caretaker, "caretaker", f"{s}_eye") for s in SIDES),
+        robot_bodies=(int(caretaker.body_id), int(child.body_id)),
     )

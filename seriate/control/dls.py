@@ -1,0 +1,172 @@
+"""Damped least squares (Levenberg-Marquardt) differential IK on Pinocchio.
+
+Each step minimises, over the step ``Delta_q`` [rad] of the controlled joints, the same weighted
+task objective as the QP controller (``qp.py``, tasks from ``tasks.py``)::
+
+    sum_tasks |cost_i (J_i Delta_q - gain e_i)|^2 + posture_cost^2 |Delta_q - gain (q_mid - q)|^2
+        + mu |Delta_q|^2,        mu = lm_damping * sum |cost_i gain e_i|^2 + damping
+
+but in closed form, (sum J^T J + (w + mu) I) Delta_q = ..., and then clips ``Delta_q`` into the
+box of joint position and velocity limits (``limits.py``) instead of constraining it. With the
+Levenberg-Marquardt term the step shrinks far from the target, so an unreachable target settles
+at the closest reachable point. Cheaper than a QP (one n x n solve, n <= 16 here).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ControlError
+from .base import KinematicSolver, StepResult, Targets
+from .config import ControlConfig
+from .limits import step_box
+from .robot_model import RobotModel
+from .tasks import gaze_task, orientation_task, position_task, rotation_angle
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class DLSSolver(KinematicSolver):
+    """DLS differential IK for one hand frame and/or eye frames of ``robot``.
+
+    Same constructor as :class:`seriate.control.qp.QPController`: ``controlled_joints`` (the
+    1-DOF joints this solver moves), ``hand_frame`` (driven by ``Targets.hand_position`` and
+    ``hand_rotation``), ``eye_frames`` (optical axis +X turned to ``Targets.gaze_point``). All
+    targets in the robot's base frame.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        controlled_joints: Sequence[str],
+        hand_frame: str | None = None,
+        eye_frames: str | Sequence[str] = (),
+        config: ControlConfig | None = None,
+    ):
+        self.robot = robot
+        self.cfg = cfg = config if config is not None else ControlConfig()
+        model = robot.model
+        self._model, self._data = model, model.createData()
+        names = tuple(controlled_joints)
+        if not names:
+            raise ControlError("the solver needs at least one joint to control")
+        if len(set(names)) != len(names):
+            raise ControlError(f"controlled joints are listed twice: {sorted(names)}")
+        iq, iv = [], []
+        for name in names:
+            if not model.existJointName(name):
+                raise ControlError(
+                    f"{robot.urdf_path.name} has no joint {name!r}; joints: {', '.join(robot.joint_names)}"
+                )
+            j = model.joints[model.getJointId(name)]
+            if j.nq != 1 or j.nv != 1:
+                raise ControlError(f"joint {name!r} is not a 1-DOF joint; the solver drives 1-DOF joints only")
+            iq.append(j.idx_q)
+            iv.append(j.idx_v)
+        self.controlled_joints = names
+        self.n = len(names)
+        self._iq, self._iv = np.array(iq), np.array(iv)
+        self.q_min = np.array(model.lowerPositionLimit)[self._iq]  # [rad]
+        self.q_max = np.array(model.upperPositionLimit)[self._iq]  # [rad]
+        v = np.array(model.velocityLimit)[self._iv]
+        v = np.where(np.isfinite(v) & (v > 0.0), v, cfg.max_joint_speed)
+        self.v_max = np.minimum(v, cfg.max_joint_speed)  # [rad] / [s]
+        finite = np.isfinite(self.q_min) & np.isfinite(self.q_max)
+        self.q_posture = np.where(finite, 0.5 * (np.nan_to_num(self.q_min) + np.nan_to_num(self.q_max)), 0.0)
+        self.hand_frame = hand_frame
+        self._hand_id = robot.frame_id(hand_frame) if hand_frame is not None else None
+        eyes = (eye_frames,) if isinstance(eye_frames, str) else tuple(eye_frames)
+        self.eye_frames = eyes
+        self._eye_ids = tuple(robot.frame_id(e) for e in eyes)
+        self._lb, self._ub = np.empty(self.n), np.empty(self.n)
+
+    def _kinematics(self, q: np.ndarray, fid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position [m], rotation and 6 x n Jacobian (LOCAL_WORLD_ALIGNED) of frame ``fid``."""
+        J = pin.computeFrameJacobian(self._model, self._data, q, fid, _LWA)
+        M = self._data.oMf[fid]
+        return M.translation.copy(), M.rotation.copy(), J[:, self._iv]
+
+    def _check(self, q: np.ndarray, targets: Targets, dt: float) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self._model.nq,) or not np.all(np.isfinite(q)):
+            raise ControlError(f"configuration must be {self._model.nq} finite numbers, got shape {q.shape}")
+        if not (dt > 0.0 and np.isfinite(dt)):
+            raise ControlError(f"control step dt = {dt!r} s must be a positive number")
+        if self._hand_id is None and (targets.hand_position is not None or targets.hand_rotation is not None):
+            raise ControlError("a hand target was given but this solver has no hand frame")
+        if not self._eye_ids and targets.gaze_point is not None:
+            raise ControlError("a gaze point was given but this solver has no eye frame")
+        for name, value, shape in (
+            ("hand_position", targets.hand_position, (3,)),
+            ("hand_rotation", targets.hand_rotation, (3, 3)),
+            ("gaze_point", targets.gaze_point, (3,)),
+        ):
+            if value is not None and (np.shape(value) != shape or not np.all(np.isfinite(value))):
+                raise ControlError(f"target {name} must be finite with shape {shape}, got {np.shape(value)}")
+        return q
+
+    def _tasks(self, q: np.ndarray, targets: Targets) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        cfg, tasks = self.cfg, []
+        if self._hand_id is not None and (targets.hand_position is not None or targets.hand_rotation is not None):
+            p, R, J6 = self._kinematics(q, self._hand_id)
+            if targets.hand_position is not None:
+                tasks.append((cfg.position_cost, *position_task(p, J6, targets.hand_position)))
+            if targets.hand_rotation is not None:
+                tasks.append((cfg.orientation_cost, *orientation_task(R, J6, targets.hand_rotation)))
+        if targets.gaze_point is not None:
+            for fid in self._eye_ids:
+                tasks.append((cfg.gaze_cost, *gaze_task(*self._kinematics(q, fid), targets.gaze_point)[:2]))
+        return tasks
+
+    def errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
+        """Position [m], rotation [rad] and gaze [rad] errors at ``q`` (nan: task not active)."""
+        q = np.asarray(q, dtype=float)
+        pe = re = ge = float("nan")
+        if self._hand_id is not None and (targets.hand_position is not None or targets.hand_rotation is not None):
+            p, R, _ = self._kinematics(q, self._hand_id)
+            if targets.hand_position is not None:
+                pe = float(np.linalg.norm(targets.hand_position - p))
+            if targets.hand_rotation is not None:
+                re = rotation_angle(R, targets.hand_rotation)
+        if targets.gaze_point is not None:
+            ge = max(gaze_task(*self._kinematics(q, e), targets.gaze_point)[2] for e in self._eye_ids)
+        return pe, re, ge
+
+    def step(self, q: np.ndarray, targets: Targets, dt: float) -> StepResult:
+        """One step of ``dt`` [s] from ``q`` (nq,) towards ``targets``; see the module docstring."""
+        cfg = self.cfg
+        q = self._check(q, targets, dt)
+        qc = q[self._iq]
+        gain, mu = cfg.task_gain, cfg.damping
+        H = np.zeros((self.n, self.n))
+        c = np.zeros(self.n)
+        for cost, e, J in self._tasks(q, targets):
+            Jw = cost * J
+            ew = (cost * gain) * e
+            H += Jw.T @ Jw
+            c += Jw.T @ ew
+            mu += cfg.lm_damping * float(ew @ ew)
+        w2 = cfg.posture_cost**2
+        c += (w2 * gain) * (self.q_posture - qc)
+        H.flat[:: self.n + 1] += w2 + mu
+        try:
+            dq = np.linalg.solve(H, c)
+        except np.linalg.LinAlgError as exc:
+            raise ControlError(f"damped least-squares step failed: {exc}") from None
+        step_box(qc, self.q_min, self.q_max, self.v_max, dt, cfg.limit_gain, self._lb, self._ub)
+        dq = np.clip(dq, self._lb, self._ub)
+        q_next = q.copy()
+        q_next[self._iq] = qc + dq
+        pe, re, ge = self.errors(q_next, targets)
+        return StepResult(q=q_next, dq=dq / dt, position_error=pe, rotation_error=re, gaze_error=ge,
+                          info={"mu": mu})
+
+    def settle(self, q: np.ndarray, targets: Targets, dt: float, steps: int) -> StepResult:
+        """``steps`` steps towards fixed ``targets`` (offline, e.g. an initial posture)."""
+        r = StepResult(q=np.asarray(q, dtype=float), dq=np.zeros(self.n))
+        for _ in range(steps):
+            r = self.step(r.q, targets, dt)
+        return r

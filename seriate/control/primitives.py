@@ -1,0 +1,293 @@
+"""Motion primitives of a humanoid in the scene: reach, shape the hand, grasp, carry, release.
+
+A :class:`MotorServo` (the paper's motor servo, section 4) drives one robot: at every control
+step it asks a :class:`~seriate.control.base.KinematicSolver` (whichever ``make_solver`` gives)
+for the next joint positions towards the hand target and the gaze point, sends them to the
+joints as position-control targets, steps the physics and calls the step callbacks. Targets are
+given in the world frame and converted to the robot's base frame here.
+
+Every primitive runs a segment with minimum-jerk time scaling (Flash & Hogan 1985) from where
+the hand is to where it should go, then waits for the hand to arrive, and returns a
+:class:`PrimitiveResult`: ``done``; ``unreachable`` (the solver stopped short, with the
+remaining distance [m]); or ``timed_out``. The robot's joints are never set directly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+
+from ..robots import ARM_JOINTS, EYE_JOINTS, EYE_LINK, HEAD_JOINTS, PALM_LINK, TRUNK_JOINTS
+from .base import StepResult, Targets
+from .config import ControlConfig
+from .factory import make_solver
+from .robot_model import RobotModel
+
+DONE, UNREACHABLE, TIMED_OUT = "done", "unreachable", "timed_out"
+GAZE_JOINTS = HEAD_JOINTS + EYE_JOINTS["left"] + EYE_JOINTS["right"]
+EYE_FRAMES = (EYE_LINK["left"], EYE_LINK["right"])
+#: Palm frame (+X out of the palm, +Z to the fingertips) facing down, fingers along world +X.
+PALM_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+_STALL_WINDOW = 0.25  # [s] over which an unreachable target shows no progress
+_STALL_PROGRESS = 1e-3  # [m] least progress of the solver's error over the window
+_ROTATION_TOLERANCE = 0.1  # [rad] hand rotation counted as shaped
+
+
+LEVEL = "level"  # rotation target: palm facing down, turning about the vertical left free
+
+
+def level(R: np.ndarray) -> np.ndarray:
+    """``R`` turned by the smallest rotation that makes the palm (+X) face straight down."""
+    a, d = R[:, 0], np.array([0.0, 0.0, -1.0])
+    s = np.cross(a, d)
+    sin_t, cos_t = float(np.linalg.norm(s)), float(a @ d)
+    if sin_t < 1e-12:
+        return R.copy() if cos_t > 0 else pin.exp3(np.array([math.pi, 0.0, 0.0])) @ R
+    return pin.exp3(s / sin_t * math.atan2(sin_t, cos_t)) @ R
+
+
+def palm_down(heading: float) -> np.ndarray:
+    """Palm facing down with the fingers pointing along ``heading`` [rad] (world yaw)."""
+    c, s = math.cos(heading), math.sin(heading)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ PALM_DOWN
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk time scaling of the fraction ``s`` in [0, 1] of a segment's duration."""
+    s = min(1.0, max(0.0, s))
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+@dataclass
+class PrimitiveResult:
+    """How a primitive ended; ``remaining`` [m] is the distance still to go (0 when done)."""
+
+    primitive: str
+    status: str
+    remaining: float = 0.0
+    duration: float = 0.0  # [s] simulated time the primitive took
+
+    @property
+    def ok(self) -> bool:
+        return self.status == DONE
+
+    def __str__(self) -> str:
+        s = f"{self.primitive}: {self.status} after {self.duration:.2f} s"
+        return s if self.ok else s + f", {self.remaining * 1000:.1f} mm to go"
+
+
+class MotorServo:
+    """Drives ``robot`` of ``scene`` through a kinematic solver per hand, under position control.
+
+    Each hand's solver moves the trunk, that arm, the neck and the eyes (hand task + gaze task);
+    the gaze-only solver moves the neck and eyes. ``gaze`` is called at every control step and
+    returns the world point to look at (or None to keep the eyes where they are).
+    """
+
+    def __init__(self, scene, robot: str, solver: str = "dls", control: ControlConfig | None = None,
+                 control_steps: int = 4, on_step: list[Callable] | None = None):
+        self.scene = scene
+        self.robot = robot
+        self.body = scene.robots[robot]
+        self.model = RobotModel.from_urdf(self.body.urdf_path)
+        self.names = self.model.joint_names
+        cfg = control if control is not None else ControlConfig()
+        self.solvers = {
+            side: make_solver(solver, self.model, TRUNK_JOINTS + ARM_JOINTS[side] + GAZE_JOINTS,
+                              hand_frame=PALM_LINK[side], eye_frames=EYE_FRAMES, config=cfg)
+            for side in ("left", "right")
+        }
+        self.gaze_solver = make_solver(solver, self.model, GAZE_JOINTS, eye_frames=EYE_FRAMES, config=cfg)
+        self.control_steps = control_steps
+        self.dt = control_steps * scene.dt  # [s] control period
+        self.q_ref = scene.joint_positions(robot, self.names)  # commanded configuration [rad]
+        # the posture task pulls towards the start posture (not mid-range): no drift into limits
+        index = {n: i for i, n in enumerate(self.names)}
+        for s in (*self.solvers.values(), self.gaze_solver):
+            s.q_posture = np.array([self.q_ref[index[j]] for j in s.controlled_joints])
+        self.gaze: Callable[[], np.ndarray | None] = lambda: None
+        self.on_step = list(on_step or [])
+        self._palm_ids = {s: self.model.frame_id(PALM_LINK[s]) for s in ("left", "right")}
+        self.last: StepResult | None = None
+
+    # -- poses ------------------------------------------------------------------------------
+    def frame_world(self, frame: str) -> np.ndarray:
+        """World position [m] of a frame of the robot in the commanded configuration."""
+        return self.body.to_world(self.model.frame_pose(self.q_ref, frame)[0])
+
+    def heading(self, side: str, point: np.ndarray) -> float:
+        """Yaw [rad] of the horizontal direction from ``side``'s shoulder to ``point``."""
+        sh = self.frame_world(f"{side}_upper_arm")
+        return math.atan2(point[1] - sh[1], point[0] - sh[0])
+
+    def palm_reference(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position [m] and rotation of the palm in the commanded configuration."""
+        pos, R = self.model.frame_pose(self.q_ref, PALM_LINK[side])
+        return self.body.to_world(pos), self.body.rotation_to_world(R)
+
+    def palm_measured(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position [m] and rotation of the palm as simulated."""
+        pos, orn = self.scene.link_pose(self.robot, self.scene.palm_link(self.robot, side))
+        return pos, np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+
+    # -- one control step ---------------------------------------------------------------------
+    def tick(self, side: str | None = None, position: np.ndarray | None = None,
+             rotation: np.ndarray | None = None) -> StepResult:
+        """One control step: hand ``side`` towards ``position``/``rotation`` (world), eyes on gaze."""
+        g = self.gaze()
+        targets = Targets(
+            hand_position=None if position is None else self.body.to_base(position),
+            hand_rotation=None if rotation is None else self.body.rotation_to_base(rotation),
+            gaze_point=None if g is None else self.body.to_base(g),
+        )
+        if side is not None and (position is not None or rotation is not None):
+            r = self.solvers[side].step(self.q_ref, targets, self.dt)
+        elif g is not None:
+            r = self.gaze_solver.step(self.q_ref, Targets(gaze_point=targets.gaze_point), self.dt)
+        else:
+            r = StepResult(q=self.q_ref, dq=np.zeros(len(self.names)))
+        self.q_ref = r.q
+        self.last = r
+        self.scene.command(self.robot, self.names, self.q_ref)
+        self.scene.step(self.control_steps)
+        for f in self.on_step:
+            f(self.scene)
+        return r
+
+    def hold(self, duration: float) -> None:
+        """Keep the arms still for ``duration`` [s] (the gaze still follows)."""
+        for _ in range(max(1, int(round(duration / self.dt)))):
+            self.tick()
+
+
+def _interp_rotation(R0: np.ndarray, R1: np.ndarray, s: float) -> np.ndarray:
+    return pin.exp3(s * pin.log3(R1 @ R0.T)) @ R0
+
+
+def move_palm(servo: MotorServo, side: str, goal: np.ndarray, rotation: np.ndarray | None,
+              duration: float, tolerance: float, timeout: float, name: str = "move") -> PrimitiveResult:
+    """Palm of ``side`` to world ``goal`` [m] (and ``rotation``), minimum jerk over ``duration`` [s].
+
+    Then waits up to ``timeout`` [s] for the simulated palm to come within ``tolerance`` [m].
+    ``rotation=None`` keeps the palm's current orientation; ``LEVEL`` turns the palm to face down
+    and leaves its turn about the vertical free (a cup held from above stays upright).
+    """
+    t0 = servo.scene.time
+    p0, R0 = servo.palm_reference(side)
+    goal = np.asarray(goal, dtype=float)
+    free = isinstance(rotation, str)
+    R1 = R0 if rotation is None else (level(R0) if free else rotation)
+    n = max(1, int(math.ceil(duration / servo.dt)))
+    for i in range(1, n + 1):
+        s = min_jerk(i / n)
+        R = level(servo.palm_reference(side)[1]) if free else _interp_rotation(R0, R1, s)
+        servo.tick(side, p0 + s * (goal - p0), R)
+    history: list[tuple[float, float]] = []
+    window = max(2, int(round(_STALL_WINDOW / servo.dt)))
+    deadline = servo.scene.time + timeout
+    while True:
+        actual, R_act = servo.palm_measured(side)
+        dist = float(np.linalg.norm(actual - goal))
+        if free:  # only the palm's facing counts
+            rot_ok = math.acos(max(-1.0, min(1.0, -float(R_act[2, 0])))) < _ROTATION_TOLERANCE
+        else:
+            rot_ok = rotation is None or _angle(R_act, R1) < _ROTATION_TOLERANCE
+        if dist <= tolerance and rot_ok:
+            return PrimitiveResult(name, DONE, 0.0, servo.scene.time - t0)
+        model_err = servo.last.position_error if servo.last is not None else float("nan")
+        rot_err = servo.last.rotation_error if servo.last is not None else float("nan")
+        history.append((model_err, rot_err))
+        if len(history) > window:
+            (e0, r0), (e1, r1) = history[-window - 1], history[-1]
+            stalled_p = e0 - e1 < _STALL_PROGRESS and e1 > tolerance
+            stalled_r = rotation is not None and r0 - r1 < _STALL_PROGRESS and r1 > _ROTATION_TOLERANCE
+            if stalled_p or stalled_r:
+                return PrimitiveResult(name, UNREACHABLE, max(e1, dist), servo.scene.time - t0)
+        if servo.scene.time >= deadline:
+            return PrimitiveResult(name, TIMED_OUT, dist, servo.scene.time - t0)
+        servo.tick(side, goal, level(servo.palm_reference(side)[1]) if free else R1)
+
+
+def _angle(R: np.ndarray, R_target: np.ndarray) -> float:
+    c = 0.5 * (float(np.trace(R_target @ R.T)) - 1.0)
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+def reach(servo: MotorServo, side: str, point: np.ndarray, duration: float, tolerance: float,
+          timeout: float, rotation=LEVEL) -> PrimitiveResult:
+    """Palm of ``side`` to ``point`` [m], facing down (``rotation``: see :func:`move_palm`)."""
+    return move_palm(servo, side, point, rotation, duration, tolerance, timeout, "reach")
+
+
+def shape_hand(servo: MotorServo, side: str, rotation: np.ndarray, duration: float, tolerance: float,
+               timeout: float) -> PrimitiveResult:
+    """Turn the hand to ``rotation`` (world) where it is: the wrist rotation before a grasp."""
+    here, _ = servo.palm_reference(side)
+    return move_palm(servo, side, here, rotation, duration, tolerance, timeout, "shape")
+
+
+def grasp(servo: MotorServo, side: str, cup, grasp_point: np.ndarray, tolerance: float) -> PrimitiveResult:
+    """Fix ``cup`` to the palm if the simulated palm is within ``tolerance`` [m] of ``grasp_point``."""
+    actual, _ = servo.palm_measured(side)
+    dist = float(np.linalg.norm(actual - grasp_point))
+    if dist > tolerance:
+        return PrimitiveResult("grasp", UNREACHABLE, dist)
+    servo.scene.grasp(servo.robot, side, cup)
+    return PrimitiveResult("grasp", DONE)
+
+
+def _held(servo: MotorServo, side: str):
+    held = servo.scene.grasps.get((servo.robot, side))
+    if held is None:
+        raise ValueError(f"{servo.robot}'s {side} hand holds nothing")
+    return servo.scene.cup(held[0])
+
+
+def carry(servo: MotorServo, side: str, point: np.ndarray, duration: float, tolerance: float,
+          timeout: float, name: str = "carry", stop_on_contact: bool = False,
+          carrying: tuple = (), rotation=LEVEL) -> PrimitiveResult:
+    """Bring the held cup's frame (centre of its underside) to ``point`` [m], hand orientation kept.
+
+    With ``stop_on_contact`` the segment ends (done) as soon as the held cup touches another cup
+    or the table, other than the cups ``carrying`` inside it: lowering a cup into or onto
+    another stops where it meets it. ``rotation``: see :func:`move_palm` (by default the palm
+    faces down and may turn about the vertical, which keeps a cup held from above upright).
+    """
+    cup = _held(servo, side)
+    carried = {c.body_id for c in carrying}
+    palm, _ = servo.palm_measured(side)
+    cup_pos, _ = servo.scene.cup_pose(cup)
+    goal = np.asarray(point, dtype=float) + (palm - cup_pos)
+    if not stop_on_contact:
+        return move_palm(servo, side, goal, rotation, duration, tolerance, timeout, name)
+    t0 = servo.scene.time
+    p0, R0 = servo.palm_reference(side)
+    free = isinstance(rotation, str)
+    R1 = R0 if rotation is None else (level(R0) if free else rotation)
+    n = max(1, int(math.ceil(duration / servo.dt)))
+    for i in range(1, n + 1):
+        s = min_jerk(i / n)
+        R = level(servo.palm_reference(side)[1]) if free else _interp_rotation(R0, R1, s)
+        servo.tick(side, p0 + s * (goal - p0), R)
+        if _touching(servo.scene, cup, carried):
+            return PrimitiveResult(name, DONE, 0.0, servo.scene.time - t0)
+    res = move_palm(servo, side, goal, rotation if free else R1, 0.0, tolerance, timeout, name)
+    res.duration = servo.scene.time - t0
+    return res
+
+
+def _touching(scene, cup, ignore: set[int]) -> bool:
+    """Does the held ``cup`` touch anything but the cups it carries?"""
+    return any(cp[2] not in ignore for cp in p.getContactPoints(bodyA=cup.body_id, physicsClientId=scene.client))
+
+
+def release(servo: MotorServo, side: str) -> PrimitiveResult:
+    """Remove the grasp constraint of ``side``'s hand."""
+    if servo.scene.release(servo.robot, side) is None:
+        return PrimitiveResult("release", UNREACHABLE, 0.0)
+    return PrimitiveResult("release", DONE)

@@ -1,0 +1,115 @@
+"""The caretaker's demonstrations end in the structures they name, judged from the world state."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from seriate.world.config import DemoConfig, WorldConfig
+from seriate.world.demonstration import judge, motor_targets, plan_demonstration, run_demonstration
+from seriate.world.log import DemoLog
+from seriate.world.scene import build_scene
+from seriate.world.state import world_state
+
+
+def demo(strategy, n_cups=5, seed=0, layout="random", on_step=None, log=False):
+    scene = build_scene(dataclasses.replace(WorldConfig(), n_cups=n_cups, seed=seed, layout=layout))
+    try:
+        lg = DemoLog(scene) if log else None
+        plan = plan_demonstration(strategy, world_state(scene))
+        res = run_demonstration(scene, plan, on_step=on_step, log=lg)
+        return res, lg
+    finally:
+        scene.close()
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_seriation_of_five_cups_for_twenty_random_layouts(seed):
+    res, _ = demo("seriation", seed=seed)
+    assert res.outcome.matches, (res.outcome.reason, [m.primitives for m in res.moves])
+    assert res.final.chain_in_order([f"cup{k}" for k in range(5)])
+    assert res.final.hidden == ("cup0", "cup1", "cup2", "cup3")  # all inside cup4, below its rim
+    assert all(m.ok for m in res.moves)
+
+
+def test_pairing_puts_one_cup_into_another():
+    res, _ = demo("pairing", seed=7)
+    (move,) = res.plan.moves
+    assert res.outcome.matches
+    assert res.final.parent[move.target] == move.recipient
+    others = [c for c in res.final.cups if c != move.target]
+    assert all(res.final.parent[c] is None for c in others)
+
+
+def test_pot_moves_cups_one_by_one_into_one_cup():
+    res, _ = demo("pot", seed=8)
+    assert res.outcome.matches
+    r = res.plan.moves[0].recipient
+    assert len(res.plan.moves) == 2 and all(m.recipient == r for m in res.plan.moves)
+    assert all(res.final.inside(m.target, r) for m in res.plan.moves)
+    assert all(m.carried == [] for m in res.moves)  # each cup moved on its own
+
+
+def test_subassembly_moves_a_structure_as_a_unit():
+    res, _ = demo("subassembly", seed=9)
+    assert res.outcome.matches
+    last = res.moves[-1]
+    assert last.carried == ["cup0"]  # cup1 was carried with cup0 inside it
+    assert res.final.chain_in_order(["cup0", "cup1", last.move.recipient])
+
+
+def test_standard_layout_seriation_of_eight_cups():
+    res, _ = demo("seriation", n_cups=8, layout="standard")
+    assert res.outcome.matches, res.outcome.reason
+
+
+def test_the_hand_holds_the_cup_it_carries_and_the_gaze_follows_it():
+    seen = {"held": set(), "gaze": []}
+
+    def watch(scene):
+        if scene.steps % 40 == 0:
+            st = world_state(scene)
+            if st.held["caretaker.left"] or st.held["caretaker.right"]:
+                seen["held"].add(st.held["caretaker.left"] or st.held["caretaker.right"])
+
+    res, log = demo("pairing", n_cups=3, seed=1, on_step=watch, log=True)
+    move = res.plan.moves[0]
+    assert seen["held"] == {move.target}
+    a = log.arrays()
+    k = [str(n) for n in a["cup_names"]].index(move.target)
+    moving = a["move"] == 0
+    # gaze target = the acting cup (its centre) while the move is under way
+    d = np.linalg.norm(a["gaze_target"][moving] - a["cup_pos"][moving, k], axis=1)
+    assert np.nanmax(d) < 0.05
+    held = a["held"][:, list(a["hand_names"]).index(f"caretaker.{move.hand}")]
+    assert set(np.unique(held)) == {-1, k}
+    kinds = [e["kind"] for e in log.events]
+    assert kinds == ["grasp", "release", "nest"]
+
+
+def test_motor_targets_are_object_coordinates():
+    res, _ = demo("pot", seed=3)
+    mt = motor_targets(res)
+    assert [m["action"] for m in mt] == ["carry", "carry"]
+    for m, r in zip(mt, res.moves):
+        assert m["target"] == r.move.target and m["recipient"] == r.move.recipient
+        assert len(m["target_xyz"]) == 3 and len(m["recipient_xyz"]) == 3
+
+
+def test_judge_refuses_a_wrong_structure():
+    res, _ = demo("pairing", n_cups=3, seed=2)
+    wrong = plan_demonstration("seriation", res.final)
+    assert not judge(wrong, res.moves, res.final).matches
+
+
+def test_strategies_that_need_more_cups():
+    from seriate.errors import ConfigError
+
+    scene = build_scene(dataclasses.replace(WorldConfig(), n_cups=2))
+    try:
+        st = world_state(scene)
+        for s in ("pot", "subassembly"):
+            with pytest.raises(ConfigError, match="at least 3 cups"):
+                plan_demonstration(s, st, DemoConfig())
+    finally:
+        scene.close()

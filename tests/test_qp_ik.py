@@ -114,6 +114,7 @@ def test_a_solver_failure_becomes_a_control_error():
 
     class Broken:
         status = "primal infeasible"
+        solved = False
 
         def solve(self, H, c, lb, ub):
             return np.full(len(c), 1.0)  # far outside the box: a misbehaving solver

@@ -12,7 +12,7 @@ class ControlConfig:
     solver: str = param("dls", choices=("dls", "qp"), doc="kinematic solver behind the motion primitives")
     qp_backend: str = param("osqp", choices=("osqp", "daqp", "proxqp"), doc="QP solver used by the qp controller")
     damping: float = param(
-        1e-3, lo=0.0, hi=10.0, unit="cost^2",
+        1e-6, lo=0.0, hi=10.0, unit="cost^2",
         doc="constant damping added to the IK Hessian (the small constant of Levenberg-Marquardt)",
     )
     lm_damping: float = param(
@@ -42,8 +42,7 @@ class ControlConfig:
         1e-6, lo=0.0, hi=0.1, unit="rad", doc="how far outside its limits a joint counts as inside"
     )
     osqp_eps: float = param(1e-8, lo=1e-12, hi=1e-2, doc="OSQP absolute and relative tolerance")
-    osqp_polish: bool = param(False, doc="OSQP solution polishing (exact active set)")
-    osqp_max_iter: int = param(4000, lo=10, hi=100000, doc="OSQP iteration limit per step")
+    osqp_max_iter: int = param(1000, lo=10, hi=100000, doc="OSQP iteration limit per step")
     position_tolerance: float = param(1e-3, lo=0.0, lo_open=True, unit="m", doc="hand position counted as reached")
     rotation_tolerance: float = param(1e-2, lo=0.0, lo_open=True, unit="rad", doc="hand rotation counted as reached")
     gaze_tolerance: float = param(1e-2, lo=0.0, lo_open=True, unit="rad", doc="gaze counted as on the point")

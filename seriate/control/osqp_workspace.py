@@ -19,6 +19,7 @@ from ..errors import ControlError
 
 _STATUS_NAMES = {s.value: s.name[5:].lower().replace("_", " ") for s in osqp.SolverStatus}
 # solved, solved inaccurate, maximum iterations reached: the iterate is usable (then clipped)
+_SOLVED = osqp.SolverStatus.OSQP_SOLVED.value
 _USABLE = (osqp.SolverStatus.OSQP_SOLVED.value, osqp.SolverStatus.OSQP_SOLVED_INACCURATE.value,
            osqp.SolverStatus.OSQP_MAX_ITER_REACHED.value)
 
@@ -26,28 +27,29 @@ _USABLE = (osqp.SolverStatus.OSQP_SOLVED.value, osqp.SolverStatus.OSQP_SOLVED_IN
 class OSQPWorkspace:
     """OSQP set up once for ``n`` variables; :meth:`solve` updates it in place."""
 
-    def __init__(self, n: int, eps: float = 1e-8, max_iter: int = 4000, polish: bool = True):
+    def __init__(self, n: int, eps: float = 1e-8, max_iter: int = 4000, **settings):
         self.n = n
-        cols = np.concatenate([np.full(j + 1, j) for j in range(n)])  # CSC order: column-major
-        rows = np.concatenate([np.arange(j + 1) for j in range(n)])
-        self._flat = rows * n + cols  # where each Px entry sits in H.ravel()
-        self._Px = np.empty(len(self._flat))
-        P = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-        P = P + sp.identity(n, format="csc")  # a positive definite stand-in with the same pattern
-        P = sp.triu(P, format="csc")
+        upper = np.triu(np.ones((n, n))) + np.eye(n)  # positive definite, dense upper pattern
+        P = sp.csc_matrix(upper)
         P.sort_indices()
+        cols = np.repeat(np.arange(n), np.diff(P.indptr))
+        self._flat = P.indices * n + cols  # where each entry of P's data sits in H.ravel()
+        self._Px = np.empty(len(self._flat))
         A = sp.identity(n, format="csc")
         self._osqp = osqp.OSQP()
         try:
             self._osqp.setup(
                 P, np.zeros(n), A, -np.ones(n), np.ones(n),
-                eps_abs=eps, eps_rel=eps, max_iter=max_iter, polishing=polish,
-                warm_starting=True, verbose=False,
+                eps_abs=eps, eps_rel=eps, max_iter=max_iter,
+                warm_starting=True, verbose=False, **settings,
             )
         except Exception as exc:  # osqp raises ValueError/OSQPException on setup errors
             raise ControlError(f"OSQP setup failed for {n} variables: {exc}") from None
-        self._solver = self._osqp._solver  # the C workspace; the Python wrapper adds ~20 us/solve
+        self._solver = self._osqp._solver  # the C workspace: its Python wrapper adds ~8 us per solve
+        self._rho0 = self._solver.get_settings().rho
+        self._zeros = np.zeros(n)
         self.status_val = 0
+        self.solved = False  # last solve converged to the tolerances
 
     @property
     def status(self) -> str:
@@ -61,7 +63,16 @@ class OSQPWorkspace:
         s.update_data_mat(P_x=self._Px, P_i=None, A_x=None, A_i=None)
         s.update_data_vec(q=c, l=lb, u=ub)
         s.solve()
-        self.status_val = v = s.info.status_val
+        v = s.info.status_val
+        if v != _SOLVED:
+            # the warm start (or a rho adapted to earlier problems) can stall ADMM on an
+            # ill-conditioned step: retry once from a cold start with the initial rho
+            s.update_rho(self._rho0)
+            s.warm_start(self._zeros, self._zeros)
+            s.solve()
+            v = s.info.status_val
+        self.status_val = v
+        self.solved = v == _SOLVED
         if v not in _USABLE:
             raise ControlError(f"OSQP failed on the IK step: {self.status}")
         x = s.solution.x

@@ -33,7 +33,7 @@ from .tasks import gaze_task, orientation_task, position_task, posture_task, rot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
-_CLIP_TOLERANCE = 1e-3  # [rad] a QP step further than this outside its box is a solver failure
+_KAPPA_MAX = 1e8  # cap on the adaptive LM factor
 
 
 class QPController(KinematicSolver):
@@ -97,41 +97,42 @@ class QPController(KinematicSolver):
         self.eye_frames = eyes
         self._eye_ids = tuple(robot.frame_id(e) for e in eyes)
         self._frames = ((self._hand_id,) if self._hand_id is not None else ()) + self._eye_ids
+        self._first_eye = 0 if self._hand_id is None else 1  # index of the first eye in _frames
 
         if cfg.qp_backend == "osqp":
-            self.backend = OSQPWorkspace(n, eps=cfg.osqp_eps, max_iter=cfg.osqp_max_iter, polish=cfg.osqp_polish)
+            self.backend = OSQPWorkspace(n, eps=cfg.osqp_eps, max_iter=cfg.osqp_max_iter)
         else:
             self.backend = QpsolversBackend(cfg.qp_backend, n)
-        self._q_lim = np.array([self.q_min, self.q_max])  # (2, n) [rad]
-        self._box = np.empty((2, n))  # [rad] rows lb, ub of the step
         self._shape_q = (model.nq,)
         self._refuse = cfg.outside_limits == "refuse"
+        self._q_lim = np.array([self.q_min, self.q_max])  # (2, n) [rad]
+        self._box = np.empty((2, n))  # [rad] rows lb, ub of the step
+        self._dt = _NAN
+        self._step_max = np.empty(n)  # [rad] v_max * dt
         self._H = np.empty((n, n))
         self._H_diag = self._H.reshape(-1)[:: n + 1]  # a view of H's diagonal
-        self._checked: tuple = (None, None, None, None)  # the Targets last validated
-        self._w2_position = cfg.position_cost**2
-        self._w2_orientation = cfg.orientation_cost**2
-        self._w2_gaze = cfg.gaze_cost**2
-        self._w2_posture = cfg.posture_cost**2
-        self._dt = float("nan")
-        self._step_max = np.empty(n)  # [rad] v_max * dt
+        self._checked: tuple = (None, None, None, None)  # the Targets last validated, held
+        gain = cfg.task_gain
+        self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2 for k in ("position", "orientation", "gaze", "posture")}
+        self._k_posture = -self._w2["posture"] * gain  # c = k (q_ref - q) for the posture task
         self._cache_key = b""
-        self._cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._cache: tuple = ()
+        self._kappa = 1.0  # adaptive factor of the LM damping
+        self._E_after = 0.0  # sum of cost^2 |e|^2 after the last step
 
     # -- kinematics ------------------------------------------------------------------------
-    def _kinematics(self, q: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Position [m], rotation and 6 x n Jacobian (LOCAL_WORLD_ALIGNED) of each frame at q."""
+    def _kinematics(self, q: np.ndarray) -> tuple:
+        """(position [m], rotation, 6 x n Jacobian LOCAL_WORLD_ALIGNED) of each frame at q."""
         key = q.tobytes()
-        if key == self._cache_key:
-            return self._cache
-        m, d, sv = self._model, self._data, self._sv
-        out = {}
-        for fid in self._frames:
-            J = pin.computeFrameJacobian(m, d, q, fid, _LWA)  # also updates d.oMf[fid]
-            T = d.oMf[fid].homogeneous  # a copy
-            out[fid] = (T[:3, 3], T[:3, :3], np.ascontiguousarray(J[:, sv]))
-        self._cache_key, self._cache = key, out
-        return out
+        if key != self._cache_key:
+            m, d, sv = self._model, self._data, self._sv
+            out = []
+            for fid in self._frames:
+                J = pin.computeFrameJacobian(m, d, q, fid, _LWA)  # along the chain; sets d.oMf[fid]
+                T = d.oMf[fid].homogeneous  # a copy
+                out.append((T[:3, 3], T[:3, :3], np.ascontiguousarray(J[:, sv])))
+            self._cache_key, self._cache = key, tuple(out)
+        return self._cache
 
     def errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
         """Position [m], rotation [rad] and gaze [rad] errors at ``q`` (nan: task not active)."""
@@ -140,24 +141,28 @@ class QPController(KinematicSolver):
     def _errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
         kin = self._kinematics(q)
         pe = re = ge = _NAN
-        if self._hand_id is not None:
-            p, R, _ = kin[self._hand_id]
-            if targets.hand_position is not None:
-                e = targets.hand_position - p
-                pe = math.sqrt(e @ e)
-            if targets.hand_rotation is not None:
-                re = rotation_angle(R, targets.hand_rotation)
-        if targets.gaze_point is not None:
-            ge = max(gaze_task(*kin[e], targets.gaze_point)[2] for e in self._eye_ids)
+        E = 0.0
+        hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
+        w2 = self._w2
+        if hp is not None:
+            e = hp - kin[0][0]
+            E = w2["position"] * float(e @ e)
+            pe = math.sqrt(e @ e)
+        if hr is not None:
+            re = rotation_angle(kin[0][1], hr)
+            E += w2["orientation"] * re * re
+        if gp is not None:
+            angles = [gaze_task(*k, gp)[2] for k in kin[self._first_eye:]]
+            E += w2["gaze"] * sum(a * a for a in angles)
+            ge = max(angles)
+        self._E_after = E
         return pe, re, ge
 
-    # -- one step ----------------------------------------------------------------------------
+    # -- checks ------------------------------------------------------------------------------
     def _check_q(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != self._shape_q or not math.isfinite(q @ q):
-            raise ControlError(
-                f"configuration must be {self._model.nq} finite numbers, got {q.shape} {q!r}"
-            )
+            raise ControlError(f"configuration must be {self._model.nq} finite numbers, got {q!r}")
         return q
 
     def _check_targets(self, targets: Targets) -> None:
@@ -182,68 +187,81 @@ class QPController(KinematicSolver):
                 "(control.outside_limits = 'recover' brings it back at bounded speed)"
             )
 
+    # -- one step ----------------------------------------------------------------------------
     def step(self, q: np.ndarray, targets: Targets, dt: float) -> StepResult:
         """One step of ``dt`` [s] from ``q`` (nq,) towards ``targets``; see the module docstring."""
         cfg = self.cfg
-        q = self._check_q(q)
+        q = np.asarray(q, dtype=float)
+        if q.shape != self._shape_q or not math.isfinite(q @ q):
+            self._check_q(q)  # raises
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
         checked = self._checked
         if not (targets is checked[0] and hp is checked[1] and hr is checked[2] and gp is checked[3]):
             self._check_targets(targets)
             self._checked = (targets, hp, hr, gp)  # held, so their ids cannot be reused
+            self._kappa = 1.0  # new targets: plain LM damping again
         if dt != self._dt:
             if not (dt > 0.0 and math.isfinite(dt)):
                 raise ControlError(f"control step dt = {dt!r} s must be a positive number")
             self._dt = dt
             np.multiply(self.v_max, dt, out=self._step_max)
+            self._step_max_max = float(self._step_max.max())
         qc = q[self._sq]
         if self._refuse:
             self._refuse_outside(qc)
         box = self._box
         step_box_into(qc, self._q_lim, self._step_max, cfg.limit_gain, box)
 
-        # objective 1/2 dq^T H dq + c^T dq: tasks (cost-weighted), posture, LM damping
-        H, gain, lm = self._H, cfg.task_gain, cfg.lm_damping
+        # objective 1/2 dq^T H dq + c^T dq: the tasks (cost-weighted), posture and LM damping
+        w2, gain, lm, H = self._w2, cfg.task_gain, cfg.lm_damping, self._H
         c = posture_task(qc, self.q_posture)
-        c *= -self._w2_posture * gain
-        mu = cfg.damping
+        c *= self._k_posture
+        E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
         first = True
         kin = self._kinematics(q)
-        if self._hand_id is not None:
-            p, R, J6 = kin[self._hand_id]
-            if hp is not None:
-                mu += _add_task(H, c, first, self._w2_position, gain, lm, *position_task(p, J6, hp))
-                first = False
-            if hr is not None:
-                mu += _add_task(H, c, first, self._w2_orientation, gain, lm, *orientation_task(R, J6, hr))
-                first = False
+        if hp is not None:
+            p, _, J6 = kin[0]
+            E0 += _add_task(H, c, first, w2["position"], gain, *position_task(p, J6, hp))
+            first = False
+        if hr is not None:
+            _, R, J6 = kin[0]
+            E0 += _add_task(H, c, first, w2["orientation"], gain, *orientation_task(R, J6, hr))
+            first = False
         if gp is not None:
-            for fid in self._eye_ids:
-                e, J, _ = gaze_task(*kin[fid], gp)
-                mu += _add_task(H, c, first, self._w2_gaze, gain, lm, e, J)
+            for k in kin[self._first_eye:]:
+                e, J, _ = gaze_task(*k, gp)
+                E0 += _add_task(H, c, first, w2["gaze"], gain, e, J)
                 first = False
         if first:
             H.fill(0.0)
-        self._H_diag += self._w2_posture + mu
+        mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt
+        self._H_diag += w2["posture"] + mu
 
         lb, ub = box
         x = self.backend.solve(H, c, lb, ub)
         dq = np.maximum(x, lb)
-        np.minimum(dq, ub, out=dq)
-        x -= dq
-        excess = np.maximum.reduce(np.abs(x, out=x))  # [rad] how far the solver left the box
-        if excess > _CLIP_TOLERANCE:
-            raise ControlError(
-                f"QP solver {cfg.qp_backend!r} returned a step {excess:.2e} rad outside the joint "
-                f"limits ({self.backend.status})"
-            )
+        np.minimum(dq, ub, out=dq)  # the final clip: no limit is ever exceeded
+        excess = 0.0
+        if not self.backend.solved:  # a solved QP is inside its box to solver precision; else
+            # (OSQP's iteration limit, or a backend that reports no status) clip and check
+            x -= dq
+            excess = float(np.max(np.abs(x)))  # [rad]
+            if excess > self._step_max_max:  # further out than a whole step: not a solution
+                raise ControlError(
+                    f"QP solver {cfg.qp_backend!r} returned a step {excess:.2e} rad outside the "
+                    f"joint limits ({self.backend.status})"
+                )
         q_next = q.copy()
         q_next[self._sq] += dq
         pe, re, ge = self._errors(q_next, targets)
+        E1 = self._E_after
+        # adaptive LM: a step that raised the error overshot (near a singularity or a local
+        # minimum on a limit, where |e|^2 damps too little): damp more until the error falls
+        self._kappa = min(self._kappa * 4.0, _KAPPA_MAX) if E1 > E0 else max(self._kappa * 0.5, 1.0)
         dq /= dt
         return StepResult(
             q=q_next, dq=dq, position_error=pe, rotation_error=re, gaze_error=ge,
-            info={"mu": mu, "clipped": float(excess), "qp_status": self.backend.status},
+            info={"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": self.backend.status},
         )
 
     # -- a whole motion ------------------------------------------------------------------------
@@ -274,10 +292,10 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
-def _add_task(H, c, first, w2, gain, lm_damping, e, J) -> float:
+def _add_task(H, c, first, w2, gain, e, J) -> float:
     """Add the task w2 |J dq - gain e|^2 to H and c in place (``first``: overwrite H).
 
-    Returns the task's Levenberg-Marquardt damping ``lm_damping * w2 |gain e|^2``.
+    Returns ``w2 |e|^2``, the task's share of the Levenberg-Marquardt damping.
     """
     if first:
         np.dot(J.T, J, out=H)
@@ -285,4 +303,4 @@ def _add_task(H, c, first, w2, gain, lm_damping, e, J) -> float:
     else:
         H += w2 * (J.T @ J)
     c -= (w2 * gain) * (e @ J)
-    return lm_damping * w2 * gain * gain * float(e @ e)
+    return w2 * float(e @ e)

@@ -22,6 +22,7 @@ class QpsolversBackend:
         self.name = name
         self.n = n
         self.status = ""
+        self.solved = False  # no convergence report through qpsolvers: the caller checks the box
         self.iterations = 0
         self._x = np.zeros(n)
 

@@ -1,0 +1,114 @@
+"""Acceptance: random reachable targets on the project's robots and on robots no one here wrote.
+
+Targets are forward kinematics of seeded random configurations within the joint limits; each
+run starts from the home posture (middle of every controlled joint's range), steps at 10 ms and
+must reach 1 mm within 200 steps, and no step may leave the joint position or velocity limits
+of the URDF by more than 1e-6 rad. A differential IK is a local method: a few targets end in a
+local minimum where a joint sits on its limit. Those must be reported as not done (unreachable
+or timed out) with the true remaining distance, never as done, and they must stay rare.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from seriate.control.base import Targets
+from seriate.control.convergence import ConvergenceMonitor, Status
+from seriate.control.qp import QPController
+from seriate.control.reference_robots import load_reference_arm
+from seriate.control.robot_model import RobotModel
+from seriate.paths import urdf_dir
+from seriate.robots import (
+    ARM_JOINTS, CARETAKER_FILE, CHILD_FILE, PALM_LINK, ROBOTA_FILE, ROBOTA_HAND_LINK, ROBOTA_JOINTS,
+    TRUNK_JOINTS,
+)
+
+DT = 0.01  # [s]
+MAX_STEPS = 200
+LIMIT_SLACK = 1e-6  # [rad], [rad]/[s]
+N_TARGETS = 1000
+
+
+def robot_under_test(name: str):
+    """(robot, hand frame, controlled joints) of a robot named in the acceptance criteria."""
+    if name in ("caretaker", "child"):
+        robot = RobotModel.from_urdf(urdf_dir() / (CARETAKER_FILE if name == "caretaker" else CHILD_FILE))
+        return robot, PALM_LINK["left"], TRUNK_JOINTS + ARM_JOINTS["left"]
+    if name == "robota":
+        return RobotModel.from_urdf(urdf_dir() / ROBOTA_FILE), ROBOTA_HAND_LINK, ROBOTA_JOINTS
+    robot, arm = load_reference_arm(name)
+    return robot, arm.hand_frame, arm.joints
+
+
+def home(robot: RobotModel, ctl: QPController) -> np.ndarray:
+    q = np.clip(np.zeros(robot.model.nq), robot.q_min, robot.q_max)
+    q[ctl._iq] = ctl.q_posture
+    return q
+
+
+def run_targets(name: str, n: int, pose: bool, seed: int):
+    robot, hand, joints = robot_under_test(name)
+    ctl = QPController(robot, joints, hand)
+    iq = ctl._iq
+    q_min, q_max = robot.q_min[iq], robot.q_max[iq]
+    v_urdf = np.array(robot.model.velocityLimit)[ctl._iv]
+    q0 = home(robot, ctl)
+    rng = np.random.default_rng(seed)
+    outcomes, worst = [], 0.0
+    for _ in range(n):
+        q_goal = q0.copy()
+        q_goal[iq] = rng.uniform(q_min, q_max)
+        p, R = robot.frame_pose(q_goal, hand)
+        targets = Targets(hand_position=p, hand_rotation=R if pose else None)
+        mon = ConvergenceMonitor.from_config(ctl.cfg, MAX_STEPS)
+        q, out = q0, None
+        while out is None:
+            r = ctl.step(q, targets, DT)
+            qc = r.q[iq]
+            worst = max(worst, float(np.max(qc - q_max)), float(np.max(q_min - qc)),
+                        float(np.max(np.abs(r.dq) - v_urdf)))
+            q = r.q
+            out = mon.update(r)
+        p_end, _ = robot.frame_pose(out.q, hand)
+        outcomes.append((out, float(np.linalg.norm(p_end - p)), q_min, q_max))
+    return outcomes, worst
+
+
+def check(outcomes, worst, min_success):
+    assert worst <= LIMIT_SLACK, f"a joint left its limits by {worst:.2e}"
+    done = [o for o, _, _, _ in outcomes if o.status is Status.DONE]
+    for out, true_distance, q_min, q_max in outcomes:
+        assert abs(out.remaining - true_distance) < 1e-9  # the status reports the real distance
+        if out.status is Status.DONE:
+            assert true_distance <= 1e-3 and out.steps <= MAX_STEPS
+    assert len(done) >= min_success * len(outcomes), f"reached {len(done)} of {len(outcomes)}"
+
+
+# (robot, fraction that must be reached): the 5-DOF arms have the most joint-limit local minima
+POSITION_ROBOTS = [
+    ("caretaker", 0.995), ("child", 0.995), ("robota", 0.96),
+    ("panda", 0.995), ("so_arm", 0.96), ("icub_arm", 0.995),
+]
+
+
+@pytest.mark.parametrize("name,min_success", POSITION_ROBOTS)
+def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, min_success):
+    outcomes, worst = run_targets(name, N_TARGETS, pose=False, seed=1)
+    check(outcomes, worst, min_success)
+    failed = [o for o, _, _, _ in outcomes if o.status is not Status.DONE]
+    for out, _, q_min, q_max in outcomes:
+        if out.status is not Status.DONE:  # a local minimum against a joint limit
+            robot, _, joints = robot_under_test(name)
+            qc = out.q[[robot.model.joints[robot.model.getJointId(j)].idx_q for j in joints]]
+            assert np.any((qc - q_min < 1e-2) | (q_max - qc < 1e-2)), out
+    assert len(failed) <= (1 - min_success) * N_TARGETS
+
+
+@pytest.mark.parametrize("name,min_success", [("panda", 0.8), ("caretaker", 0.9), ("icub_arm", 0.95)])
+def test_random_pose_targets_position_and_orientation(name, min_success):
+    outcomes, worst = run_targets(name, 300, pose=True, seed=2)
+    check(outcomes, worst, min_success)
+    for out, _, _, _ in outcomes:
+        if out.status is Status.DONE:
+            assert out.rotation_error <= 1e-2

@@ -1,0 +1,109 @@
+"""Strategy analysis on hand-made world-state sequences: methods and criteria of each act."""
+
+import pytest
+
+from seriate.analysis import (CRITERIA, METHODS, choice_criteria, classify_act, classify_acts,
+                              summarise, with_criteria)
+from seriate.analysis.criteria import passes_nearer
+from seriate.world.state import WorldState
+
+
+def state(xy, parent=None, relation=None, t=0.0):
+    """A WorldState of cups ``cupK`` at ``xy[k]``; ``parent`` maps cup -> container."""
+    parent = parent or {}
+    cups = {}
+    for k, (x, y) in enumerate(xy):
+        n = f"cup{k}"
+        par = parent.get(n)
+        cups[n] = {"index": k, "position": [x, y, 0.72], "orientation": [0, 0, 0, 1], "tilt": 0.0,
+                   "parent": par, "relation": (relation or {}).get(n, "inside" if par else None),
+                   "hidden": False}
+    return WorldState.from_dict({"t": t, "cups": cups, "hidden": [], "held": {}})
+
+
+XY = [(0.2, -0.15), (0.2, 0.0), (0.2, 0.15), (0.3, -0.1), (0.3, 0.1)]
+
+
+def test_pairing_pot_subassembly():
+    s0 = state(XY)
+    s1 = state(XY, {"cup0": "cup1"})
+    s2 = state(XY, {"cup0": "cup1", "cup1": "cup2"})
+    a = classify_acts([s0, s1, s2])
+    assert [x.method for x in a] == ["pairing", "subassembly"]
+    assert a[1].unit == ("cup1", "cup0") and a[1].recipient == "cup2"
+    # pot: two single cups one by one into cup4
+    p1 = state(XY, {"cup3": "cup4"})
+    p2 = state(XY, {"cup3": "cup4", "cup2": "cup3"})
+    a = classify_acts([s0, p1, p2])
+    assert [x.method for x in a] == ["pairing", "pot"]
+    assert a[1].recipient_tree == ("cup4", "cup3")
+
+
+def test_tower_is_a_pairing_on():
+    s1 = state(XY, {"cup4": "cup0"}, {"cup4": "on"})
+    act = classify_act(state(XY), s1)
+    assert act.method == "pairing" and act.relation == "on" and act.target == "cup4"
+
+
+def test_no_combination_when_nothing_is_combined():
+    s0 = state(XY, {"cup0": "cup1"})
+    moved = state([(0.1, 0.0)] + XY[1:], {})  # cup0 taken out onto the table
+    assert classify_act(s0, moved) is None
+    assert classify_act(s0, s0) is None
+    assert classify_acts([s0]) == []
+
+
+def test_criteria_proximity_contiguity_size():
+    s0 = state(XY)
+    # child: left hand on world -Y. cup0 (y=-0.15) into cup3 (y=-0.1): both on the left
+    s1 = state(XY, {"cup0": "cup3"})
+    act = classify_act(s0, s1)
+    c = choice_criteria(s0, act, "left", (0.4, -0.12), left_sign=-1.0)
+    assert c.proximity
+    assert not c.size  # cup1 and cup2 are free and in between in size
+    assert not choice_criteria(s0, act, "right", (0.4, 0.12), left_sign=-1.0).proximity
+    # the same side for the caretaker (left = +Y) is the other hand
+    assert choice_criteria(s0, act, "right", (0.4, -0.12), left_sign=+1.0).proximity
+    # size: cup0 into cup1 fits the next size up
+    act01 = classify_act(s0, state(XY, {"cup0": "cup1"}))
+    assert choice_criteria(s0, act01, "left", (0.4, -0.1), -1.0).size
+    # contiguity: cup0 carried to cup2 passes cup1 on the way (same x, y between)
+    act02 = classify_act(s0, state(XY, {"cup0": "cup2"}))
+    assert not choice_criteria(s0, act02, "left", (0.2, -0.3), -1.0).contiguity
+    assert choice_criteria(s0, act01, "left", (0.2, -0.3), -1.0).contiguity
+    # a reach past a nearer cup: from beyond cup3 to cup0... cup3 at (0.3,-0.1) lies on the path
+    # from (0.4, -0.05) to cup0 at (0.2, -0.15)
+    assert passes_nearer((0.4, -0.05), (0.2, -0.15), {"cup3": (0.3, -0.1)}) == ["cup3"]
+    assert passes_nearer((0.4, -0.05), (0.2, -0.15), {"cup4": (0.3, 0.1)}) == []
+
+
+def test_summary_counts():
+    s0 = state(XY)
+    s1 = state(XY, {"cup0": "cup1"})
+    s2 = state(XY, {"cup0": "cup1", "cup1": "cup2"})
+    acts = [with_criteria(a, b, "left", (0.3, -0.1), -1.0)
+            for a, b in zip(classify_acts([s0, s1, s2]), [s0, s1])]
+    counts = summarise(acts)
+    assert counts.acts == 2
+    assert counts.methods == {"pairing": 1, "pot": 0, "subassembly": 1}
+    assert counts.criteria["size"] == 2
+    row = counts.as_row()
+    assert set(row) == {"acts", *METHODS, *CRITERIA}
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_full_seriation_by_subassembly_and_by_pot(n):
+    xy = XY[:n]
+    names = [f"cup{k}" for k in range(n)]
+    seq, parent = [state(xy)], {}
+    for a, b in zip(names, names[1:]):
+        parent[a] = b
+        seq.append(state(xy, dict(parent)))
+    methods = [x.method for x in classify_acts(seq)]
+    assert methods == ["pairing"] + ["subassembly"] * (n - 2)
+    seq, parent = [state(xy)], {}
+    for a, b in reversed(list(zip(names, names[1:]))):
+        parent[a] = b
+        seq.append(state(xy, dict(parent)))
+    methods = [x.method for x in classify_acts(seq)]
+    assert methods == ["pairing"] + ["pot"] * (n - 2)

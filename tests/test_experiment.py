@@ -1,0 +1,123 @@
+"""`seriate experiment` infrastructure: CSV appended per episode, resume, tables, bad input.
+
+The episode function here is a small real one: it builds a world-state sequence from a seeded
+random order of nesting moves and classifies it with seriate.analysis (no physics).
+"""
+
+import csv
+import io
+import random
+
+import pytest
+
+from seriate.analysis import classify_acts, summarise, with_criteria
+from seriate.commands import experiment as ex
+from seriate.errors import ConfigError, DataFileError
+from seriate.world.state import WorldState
+
+
+def _state(n, parent):
+    cups = {f"cup{k}": {"index": k, "position": [0.2, -0.2 + 0.1 * k, 0.72], "orientation": [0, 0, 0, 1],
+                        "tilt": 0.0, "parent": parent.get(f"cup{k}"),
+                        "relation": "inside" if f"cup{k}" in parent else None, "hidden": False}
+            for k in range(n)}
+    return WorldState.from_dict({"t": 0.0, "cups": cups, "hidden": [], "held": {}})
+
+
+def small_episode(model: str, seed: int, n: int = 4, calls: list | None = None) -> dict:
+    """Nest cups k -> k+1 in an order drawn from the seed; forward stops after one move."""
+    if calls is not None:
+        calls.append((model, seed))
+    rng = random.Random(seed)
+    steps = list(range(n - 1))
+    rng.shuffle(steps)
+    if model == "forward":
+        steps = steps[:1]
+    parent, states = {}, [_state(n, {})]
+    for k in steps:
+        parent[f"cup{k}"] = f"cup{k + 1}"
+        states.append(_state(n, dict(parent)))
+    acts = [with_criteria(a, b, "left", (0.3, 0.0), -1.0) for a, b in zip(classify_acts(states), states)]
+    c = summarise(acts)
+    complete = states[-1].chain_in_order([f"cup{k}" for k in range(n)])
+    return {"model": model, "seed": seed, "n_cups": n, "rescramble": False, "complete": complete,
+            **c.as_row(), "actions": "; ".join(a.target + "->" + a.recipient for a in acts),
+            "structure": "", "simulated_time": 1.0, "wall_time": 0.0, "error": ""}
+
+
+def test_rows_appended_and_resumed(tmp_path):
+    path = tmp_path / "run" / ex.CSV_FILE
+    calls = []
+    err = io.StringIO()
+    rows = ex.run_experiment(lambda m, s: small_episode(m, s, calls=calls), ("forward", "mcs"),
+                             [0, 1, 2], path, stream=err)
+    assert len(rows) == 6 and len(calls) == 6
+    assert "6/6" in err.getvalue()
+    with path.open() as fh:
+        on_disk = list(csv.DictReader(fh))
+    assert [(r["model"], r["seed"]) for r in on_disk] == [(m, str(s)) for m in ("forward", "mcs") for s in (0, 1, 2)]
+    # resume: nothing new to do for the same seeds; new seeds only run the missing pairs
+    calls.clear()
+    rows = ex.run_experiment(lambda m, s: small_episode(m, s, calls=calls), ("forward", "mcs"),
+                             [0, 1, 2, 3], path, stream=io.StringIO())
+    assert calls == [("forward", 3), ("mcs", 3)]
+    assert len(rows) == 8
+
+
+def test_interrupted_episode_loses_nothing_finished(tmp_path):
+    path = tmp_path / ex.CSV_FILE
+
+    def episode(m, s):
+        if s == 2:
+            raise KeyboardInterrupt
+        return small_episode(m, s)
+
+    with pytest.raises(KeyboardInterrupt):
+        ex.run_experiment(episode, ("callback",), [0, 1, 2, 3], path, stream=io.StringIO())
+    assert [r["seed"] for r in ex.read_rows(path)] == ["0", "1"]
+    # a line cut short by a kill mid-write is dropped on resume
+    with path.open("a") as fh:
+        fh.write("callback,7,4,False,Tr")
+    rows = ex.read_rows(path)
+    assert [r["seed"] for r in rows] == ["0", "1"]
+    assert path.read_text().endswith("\n")
+    rows = ex.run_experiment(small_episode, ("callback",), [0, 1, 2, 3], path, stream=io.StringIO())
+    assert sorted(int(r["seed"]) for r in rows) == [0, 1, 2, 3]
+
+
+def test_tables_give_frequencies():
+    rows = [{k: str(v) for k, v in small_episode(m, s).items()} for m in ex.MODELS for s in range(10)]
+    text = ex.tables(rows, ex.MODELS)
+    assert "model forward: 10 episodes, 10 combining acts" in text
+    blocks = text.split("model ")
+    mcs = [b for b in blocks if b.startswith("mcs")][0]
+    # 3 moves per mcs episode; complete whatever the order
+    assert "30 combining acts" in mcs
+    assert [line for line in mcs.splitlines() if "complete seriation" in line][0].split()[-1] == "1.00"
+    fwd = [b for b in blocks if b.startswith("forward")][0]
+    assert [line for line in fwd.splitlines() if "method pairing" in line][0].split()[-1] == "1.00"
+    assert [line for line in fwd.splitlines() if "complete seriation" in line][0].split()[-1] == "0.00"
+
+
+def test_bad_input():
+    with pytest.raises(ConfigError, match="unknown retrieval model"):
+        ex.parse_models("forward,backward")
+    with pytest.raises(ConfigError, match="at least 1"):
+        ex.check_k(0)
+    assert ex.parse_models("mcs, callback") == ("mcs", "callback")
+
+
+def test_foreign_csv_refused(tmp_path):
+    path = tmp_path / ex.CSV_FILE
+    path.write_text("a,b\n1,2\n")
+    with pytest.raises(DataFileError, match="not an episodes file"):
+        ex.read_rows(path)
+
+
+def test_cli_bad_input_exit_code(capsys):
+    from seriate.cli import main
+
+    assert main(["experiment", "-K", "0", "--models", "mcs"]) == 2
+    assert "at least 1" in capsys.readouterr().err
+    assert main(["experiment", "--models", "nope"]) == 2
+    assert "unknown retrieval model" in capsys.readouterr().err

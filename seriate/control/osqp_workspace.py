@@ -60,8 +60,8 @@ class OSQPWorkspace:
         """Minimiser (n,) of the QP; raises ControlError with OSQP's status if it fails."""
         np.take(H, self._flat, out=self._Px)
         s = self._solver
-        s.update_data_mat(P_x=self._Px, P_i=None, A_x=None, A_i=None)
-        s.update_data_vec(q=c, l=lb, u=ub)
+        if s.update_data_mat(P_x=self._Px, P_i=None, A_x=None, A_i=None) or s.update_data_vec(q=c, l=lb, u=ub):
+            raise ControlError("OSQP rejected the IK step's data (non-finite values or lower bounds above upper)")
         s.solve()
         v = s.info.status_val
         if v != _SOLVED:

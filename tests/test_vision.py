@@ -10,7 +10,7 @@ from seriate.errors import DataFileError, SeriateError
 from seriate.vision import CameraConfig, VisionError
 from seriate.vision.camera import EyeCamera, check_frame_rate
 from seriate.vision.eyes import CameraSource
-from seriate.vision.features import SegLut, is_skin, principal_axis
+from seriate.vision.features import SegLut, is_skin, silhouette_shape
 from seriate.vision.ground_truth import GroundTruthSource
 from seriate.vision.probe_scene import CUP_COLOURS, TABLE_Z, build_probe_scene
 from seriate.vision.stream import StreamRecorder, load_stream, read_meta, replay, save_stream
@@ -244,18 +244,24 @@ def test_stream_bad_files_are_refused(tmp_path, sources):
         load_stream(tmp_path / "shape.npz")
 
 
-def test_principal_axis_matches_eigh():
-    rng = np.random.default_rng(0)
-    a = rng.normal(size=(40, 3, 3)) * np.array([3.0, 1.0, 0.5])
-    cov = a @ a.transpose(0, 2, 1)
-    axis, elong = principal_axis(cov)
-    w, v = np.linalg.eigh(cov)
-    ref = v[:, :, 2] * np.sign(v[:, 2:3, 2])
-    strong = (1 - w[:, 1] / w[:, 2]) > 0.3
-    assert np.all(np.abs((axis * ref).sum(axis=1))[strong] > 0.999)
-    np.testing.assert_allclose(elong, 1 - w[:, 1] / w[:, 2], atol=5e-3)
-    ax0, e0 = principal_axis(np.zeros((1, 3, 3)))
-    assert e0[0] == 0 and np.all(np.isfinite(ax0))
+def test_silhouette_shape_of_known_figures():
+    dirs = np.deg2rad(np.arange(6) * 60.0)
+    # disc of radius R: round (no orientation), compactness pi / (2 sqrt 3)
+    R = 20.0
+    o, e, c = silhouette_shape(np.array([np.pi * R**2]), np.array([R**2 / 4]), np.array([0.0]),
+                               np.array([R**2 / 4]), np.full((1, 6), R))
+    assert e[0] < 1e-12 and np.allclose(o, 0) and abs(c[0] - np.pi / (2 * np.sqrt(3))) < 1e-9
+    # a 40 x 10 rectangle rotated by 30 deg: axis at 30 deg, elongation 1 - 1/16
+    a, b, th = 40.0, 10.0, np.deg2rad(30)
+    Rm = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    cov = Rm @ np.diag([a**2 / 12, b**2 / 12]) @ Rm.T
+    corners = np.array([(x, y) for x in (-a / 2, a / 2) for y in (-b / 2, b / 2)]) @ Rm.T
+    h = (corners @ np.stack([np.cos(dirs), np.sin(dirs)])).max(axis=0)[None]
+    o, e, c = silhouette_shape(np.array([a * b]), cov[0, 0:1], cov[0, 1:2], cov[1, 1:2], h)
+    assert abs(e[0] - (1 - 1 / 16)) < 1e-9
+    np.testing.assert_allclose(o[0], e[0] * np.array([np.cos(2 * th), np.sin(2 * th)]), atol=1e-9)
+    assert 0.5 < c[0] <= 1.0
+    assert np.all(silhouette_shape(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros((1, 6)))[1] == 0)
 
 
 def test_seg_lut_maps_body_and_link():

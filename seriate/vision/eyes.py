@@ -32,7 +32,7 @@ class CameraSource(FrameSource):
             for lk in range(-1, p.getNumJoints(b, physicsClientId=watch.client)) if (b, lk) not in taken
         ])  # the "robot" label
         self.head_label = n
-        self.lut = SegLut(groups, n)
+        self.lut = SegLut(groups, n, n_measured=n + 1)  # objects and head; robot pixels: labels only
         self.rays = Rays.make(cfg.width, cfg.height, cfg.fov)
         self.radius = np.array([o.radius for o in watch.objects], dtype=float)
         self.container = np.array([o.kind == "cup" for o in watch.objects], dtype=bool)
@@ -58,8 +58,9 @@ class CameraSource(FrameSource):
             colour=f.colour[:n],
             centre=f.centre[:n],
             extent=f.extent[:n],
-            axis=f.axis[:n],
+            orient=f.orient[:n],
             elongation=f.elongation[:n],
+            compactness=f.compactness[:n],
             taper=f.taper[:n],
             contact_colour=f.contact_colour[:n],
             head_visible=bool(self.watch.caretaker_head) and head_px >= cfg.min_pixels,

@@ -1,14 +1,16 @@
 """Feature channels from one eye's image: pure numpy, vectorised over the segmentation labels.
 
 ``measure_eyes`` turns the eyes' colour images, depth buffer and segmentation mask into per-object
-measurements (colour, 3D centre, extents, principal axis, taper, contact points of eq. 2),
+measurements (colour, 3D centre, extents, taper, silhouette moments, contact points of eq. 2),
 combining the eyes that see each object; ``encode_units`` maps a measurement to the external units of
 eq. 1 (six features x three components in [0, 1]); ``is_skin`` is the skin classifier. The
 choices are documented in docs/vision.md. No Python loop runs over objects or pixels: every
 per-object statistic is one ``np.add/maximum/minimum.reduceat`` over the pixels sorted by label.
 
-Labels: 0..n-1 are the watched objects, n..L-1 extra groups (e.g. the caretaker's head, which
-only needs a pixel count), L = "anything else" (table, background, bodies not watched).
+Labels: 0..n-1 are the watched objects, then extra groups: the first ``n_measured`` labels are
+measured (the objects; the caretaker's head, which only needs a pixel count), the others only
+mark pixels for the embedding test (the robots' other links); ``n_labels`` = "anything else"
+(table, background, bodies not watched).
 """
 
 from __future__ import annotations
@@ -29,10 +31,12 @@ class SegLut:
 
     LINKS = 128  # columns per body: link + 1 < 128 (the mask's top byte, sign bit excluded)
 
-    def __init__(self, groups: list[list[tuple[int, int]]], n_objects: int):
-        """``groups[i]`` lists the (body, link) pairs of label i; the first ``n_objects`` are objects."""
+    def __init__(self, groups: list[list[tuple[int, int]]], n_objects: int, n_measured: int | None = None):
+        """``groups[i]`` lists the (body, link) pairs of label i; the first ``n_objects`` are
+        objects, the first ``n_measured`` (default: all) are measured per pixel."""
         self.n_objects = n_objects
         self.n_labels = len(groups)
+        self.n_measured = self.n_labels if n_measured is None else n_measured
         pairs = [(b, lk, i) for i, g in enumerate(groups) for (b, lk) in g]
         if any(lk + 1 >= self.LINKS for _, lk, _ in pairs):
             raise ValueError(f"link indices must be below {self.LINKS - 1}")
@@ -89,8 +93,9 @@ class EyeMeasurement:
     colour: np.ndarray  # (L, 3) mean RGB in [0, 1]
     centre: np.ndarray  # (L, 3) world centre [m]
     extent: np.ndarray  # (L, 3) world-axis extents of the visible surface [m]
-    axis: np.ndarray  # (L, 3) principal axis (unit, a_z >= 0)
-    elongation: np.ndarray  # (L,) 1 - lambda2 / lambda1 of the visible points' covariance
+    orient: np.ndarray  # (L, 2) image principal axis as elongation * (cos 2 theta, sin 2 theta)
+    elongation: np.ndarray  # (L,) 1 - lambda2 / lambda1 of the silhouette's second moments
+    compactness: np.ndarray  # (L,) silhouette area over the area of its support hexagon
     taper: np.ndarray  # (L,) (w_top - w_bottom) / (w_top + w_bottom), in [-1, 1]
     contact_colour: np.ndarray  # (L, 3) mean colour at the N = 6 contact points (eq. 2)
     contact_label: np.ndarray  # (E, L, 6) label under each contact point per eye, -1 off the image
@@ -117,37 +122,26 @@ def _horizontal_axes(forward: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, n
     return d, _cross(Z_UP, d)
 
 
-def principal_axis(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Major axis (L, 3) (unit, a_z >= 0) and elongation 1 - lambda2 / lambda1 of symmetric
-    positive semi-definite 3x3 matrices (L, 3, 3). The axis is the largest column of cov^32
-    (power iteration by repeated squaring: error ~ (lambda2 / lambda1)^32, and the axis only
-    matters when the elongation is large); lambda2 is the larger root of the characteristic
-    polynomial deflated by lambda1. Degenerate matrices give (0, 0, 1) and 0."""
-    tr = np.trace(cov, axis1=1, axis2=2)
-    ok = tr > 1e-18
-    c = cov / np.where(ok, tr, 1.0)[:, None, None]
-    k = c
-    for _ in range(4):
-        k = k @ k
-        k = k / np.maximum(np.abs(k).max(axis=(1, 2)), 1e-300)[:, None, None]
-    norms = (k * k).sum(axis=1)
-    rows = np.arange(cov.shape[0])
-    v = k[rows, :, np.argmax(norms, axis=1)]
-    nv = np.linalg.norm(v, axis=1)
-    ok &= nv > 0
-    axis = np.where(ok[:, None], v / np.where(nv > 0, nv, 1.0)[:, None], Z_UP)
-    axis *= np.where(axis[:, 2:3] < 0, -1.0, 1.0)
-    lam1 = ((c @ axis[:, :, None])[:, :, 0] * axis).sum(axis=1)
-    m2 = (c[:, 0, 0] * c[:, 1, 1] - c[:, 0, 1] ** 2 + c[:, 0, 0] * c[:, 2, 2] - c[:, 0, 2] ** 2
-          + c[:, 1, 1] * c[:, 2, 2] - c[:, 1, 2] ** 2)
-    s23 = 1.0 - lam1  # lambda2 + lambda3 (trace normalised to 1)
-    p23 = m2 - lam1 * s23  # lambda2 * lambda3
-    lam2 = 0.5 * (s23 + np.sqrt(np.maximum(s23**2 - 4.0 * p23, 0.0)))
-    elong = np.where(ok & (lam1 > 0), 1.0 - lam2 / np.where(lam1 > 0, lam1, 1.0), 0.0)
-    return axis, np.clip(elong, 0.0, 1.0)
+def silhouette_shape(area, mu20, mu11, mu02, h) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Orientation, elongation and compactness of silhouettes from their second central moments
+    (mu20, mu11, mu02 [px^2], image y up) and support values h (L, 6) [px] along the contact
+    directions (0, 60, .., 300 deg) measured from the centroid.
 
-
-_PAIRS = ([0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2])  # upper triangle of a 3x3 matrix
+    orient = elongation * (cos 2 theta, sin 2 theta), theta the principal axis angle (doubled, so
+    that theta and theta + 180 deg agree); elongation = 1 - lambda2 / lambda1; compactness =
+    area / area of the hexagon of the six support lines (a disc: pi / (2 sqrt 3) = 0.91).
+    """
+    a = mu20 - mu02
+    b = 2.0 * mu11
+    rad = np.sqrt(a * a + b * b)
+    den = mu20 + mu02 + rad  # 2 lambda1
+    inv = np.where(den > 0, 1.0 / np.where(den > 0, den, 1.0), 0.0)
+    orient = np.stack([2.0 * a * inv, 2.0 * b * inv], axis=-1)
+    elongation = 2.0 * rad * inv
+    edge = (np.roll(h, 1, axis=1) + np.roll(h, -1, axis=1) - h) * (2.0 / np.sqrt(3.0))  # hexagon sides
+    hexagon = 0.5 * (h * np.maximum(edge, 0.0)).sum(axis=1)
+    compact = np.where(hexagon > 0, area / np.where(hexagon > 0, hexagon, 1.0), 0.0)
+    return orient, np.clip(elongation, 0.0, 1.0), np.clip(compact, 0.0, 1.0)
 
 
 def measure_eyes(
@@ -168,12 +162,13 @@ def measure_eyes(
     least ``min_pixels`` pixels and is not embedded; the estimates of the eyes that see it are
     combined (pixel-weighted).
     """
-    E, L = len(images), lut.n_labels
+    E, L = len(images), lut.n_measured  # per-pixel measurements for labels < L only
+    other = lut.n_labels
     W, H = rays.width, rays.height
     P = W * H
     EL = E * L
     seg = np.concatenate([im.seg.reshape(-1) for im in images]) if E > 1 else images[0].seg.reshape(-1)
-    lab_all = lut(seg)  # (E*P,) local labels, L = other
+    lab_all = lut(seg)  # (E*P,) labels of each eye's pixels
     idx = np.flatnonzero(lab_all < L)
     e = idx // P if E > 1 else np.zeros(idx.size, dtype=np.intp)
     g = lab_all[idx] + (e * L).astype(np.int16)  # label per (eye, object), int16: radix sort
@@ -206,16 +201,14 @@ def measure_eyes(
     cy = rays.pix2[pix]
     ext[:, 5:8] = cy @ _CONTACT_DIRS[:3].T
     ext[:, 8] = z  # depth along the optical axis [m]
-    sm = np.empty((m, 14))
+    sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
     sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
-    sm[:, 3:6] = rel
-    np.multiply(rel, rel[:, 0:1], out=sm[:, 6:9])  # xx xy xz
-    np.multiply(rel[:, 1:3], rel[:, 1:2], out=sm[:, 9:11])  # yy yz
-    np.multiply(rel[:, 2], rel[:, 2], out=sm[:, 11])  # zz
-    sm[:, 12:14] = cy
+    sm[:, 3:5] = cy
+    np.multiply(cy, cy[:, 0:1], out=sm[:, 5:7])  # col^2, col yup
+    np.multiply(cy[:, 1], cy[:, 1], out=sm[:, 7])  # yup^2
     hi = np.zeros((EL, 9))
     lo = np.zeros((EL, 9))
-    sums = np.zeros((EL, 14))
+    sums = np.zeros((EL, 8))
     if present.size:
         hi[present] = np.maximum.reduceat(ext, starts, axis=0)
         lo[present] = np.minimum.reduceat(ext, starts, axis=0)
@@ -232,15 +225,18 @@ def measure_eyes(
     centre = origin + (lo[:, 3] + r)[:, None] * d_h + t_c[:, None] * l_h  # d_h, l_h horizontal
     centre[:, 2] = origin[2] + z_c
 
-    # Taper: mean lateral half-width of the top half against the bottom half (second pass).
+    # Taper: lateral extent of the top half against the bottom half (second pass).
     key = 2 * g + (rel[:, 2] > z_c[g])
-    w = np.abs(ext[:, 4] - t_c[g])
-    wmean = (np.bincount(key, weights=w, minlength=2 * EL) / np.maximum(np.bincount(key, minlength=2 * EL), 1)).reshape(EL, 2)
-    den = wmean[:, 0] + wmean[:, 1]
-    taper = np.where(den > 0, (wmean[:, 1] - wmean[:, 0]) / np.where(den > 0, den, 1.0), 0.0)
+    t_hi = np.full(2 * EL, -np.inf)
+    t_lo = np.full(2 * EL, np.inf)
+    np.maximum.at(t_hi, key, ext[:, 4])
+    np.minimum.at(t_lo, key, ext[:, 4])
+    wid = np.maximum(t_hi - t_lo, 0.0).reshape(EL, 2)  # empty halves: -inf -> 0
+    den = wid[:, 0] + wid[:, 1]
+    taper = np.where(den > 0, (wid[:, 1] - wid[:, 0]) / np.where(den > 0, den, 1.0), 0.0)
 
     # Contact points (eq. 2): just outside the silhouette's support line in 6 directions.
-    c2 = mean[:, 12:14]  # (EL, 2) centroid (col, yup)
+    c2 = mean[:, 3:5]  # (EL, 2) centroid (col, yup)
     support = np.concatenate([hi[:, 5:8], -lo[:, 5:8]], axis=1)  # (EL, 6)
     along = support + _CONTACT_MARGIN - c2 @ _CONTACT_DIRS.T
     pc = np.rint(c2[:, 0:1] + along * _CONTACT_DIRS[:, 0]).astype(np.intp)
@@ -258,11 +254,11 @@ def measure_eyes(
     # points on containers (cups) other than itself, none on the scene ("other": table,
     # background), and a container nearer to the eye there than the object's nearest pixel (its
     # front wall is in front: a cup merely standing before a larger one is not embedded).
-    cont = np.zeros(L + 1, dtype=bool)
+    cont = np.zeros(other + 1, dtype=bool)
     cont[: container.size] = container
     own = np.tile(np.arange(L), E)[:, None]
-    on_cont = inside & cont[np.where(inside, contact_label, L)] & (contact_label != own)
-    on_scene = inside & (contact_label == L)
+    on_cont = inside & cont[np.where(inside, contact_label, other)] & (contact_label != own)
+    on_scene = inside & (contact_label == other)
     c_depth = linear_depth(depth[flat].astype(float), near, far)
     nearer = on_cont & (c_depth < lo[:, 8:9])
     embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
@@ -276,19 +272,19 @@ def measure_eyes(
     def avg(x: np.ndarray) -> np.ndarray:
         return (x.reshape(E, L, -1) * wn).sum(axis=0)
 
-    fs = (sums.reshape(E, L, -1) * seen[..., None]).sum(axis=0)  # pixel sums over the seeing eyes
-    fm = fs / np.where(tot > 0, tot, 1.0)[:, None]
-    cov = np.empty((L, 3, 3))
-    cov[:, _PAIRS[0], _PAIRS[1]] = fm[:, 6:12] - fm[:, 3:6][:, _PAIRS[0]] * fm[:, 3:6][:, _PAIRS[1]]
-    cov[:, _PAIRS[1], _PAIRS[0]] = cov[:, _PAIRS[0], _PAIRS[1]]
-    axis, elongation = principal_axis(cov)
+    # Silhouette moments per eye (a pixel's own variance: 1/12 px^2 per axis).
+    mu20 = mean[:, 5] - c2[:, 0] ** 2 + 1.0 / 12.0
+    mu11 = mean[:, 6] - c2[:, 0] * c2[:, 1]
+    mu02 = mean[:, 7] - c2[:, 1] ** 2 + 1.0 / 12.0
+    orient, elongation, compact = silhouette_shape(count, mu20, mu11, mu02, support + 0.5 - c2 @ _CONTACT_DIRS.T)
     return EyeMeasurement(
         count=tot.astype(int),
-        colour=np.where((tot > 0)[:, None], fm[:, 0:3] * (1.0 / 255.0), obj_colour.reshape(E, L, 3).max(axis=0)),
+        colour=avg(obj_colour),
         centre=avg(centre),
         extent=avg(hi[:, :3] - lo[:, :3]),
-        axis=axis,
-        elongation=elongation,
+        orient=avg(orient),
+        elongation=avg(elongation)[:, 0],
+        compactness=avg(compact)[:, 0],
         taper=avg(taper)[:, 0],
         contact_colour=avg(contact_colour),
         contact_label=contact_label.reshape(E, L, N_CONTACTS),
@@ -302,8 +298,9 @@ def encode_units(
     centre: np.ndarray,
     velocity: np.ndarray,
     extent: np.ndarray,
-    axis: np.ndarray,
+    orient: np.ndarray,
     elongation: np.ndarray,
+    compactness: np.ndarray,
     taper: np.ndarray,
     visible: np.ndarray,
     cfg,
@@ -312,8 +309,8 @@ def encode_units(
 
     colour: mean RGB; location: centre over cfg's workspace box; motion: |v| per world axis over
     cfg.max_speed (0 speed -> 0); size: world-axis extents over cfg.max_size; shape: (aspect
-    = ez / (ez + max(ex, ey)), elongation, 0.5 + 0.5 * taper_gain * taper); rotation:
-    0.5 + 0.5 * elongation * principal axis.
+    ez / (ez + max(ex, ey)), silhouette compactness, 0.5 + 0.5 taper_gain taper); rotation:
+    (0.5 + 0.5 elongation cos 2 theta, 0.5 + 0.5 elongation sin 2 theta, elongation).
     """
     lo = np.asarray(cfg.workspace_min, dtype=float)
     hi = np.asarray(cfg.workspace_max, dtype=float)
@@ -321,15 +318,17 @@ def encode_units(
     u = np.empty((n, 6, 3))
     u[:, 0] = colour
     u[:, 1] = (centre - lo) / (hi - lo)
-    u[:, 2] = np.abs(velocity) / cfg.max_speed
-    u[:, 3] = extent / cfg.max_size
+    u[:, 2] = np.abs(velocity) * (1.0 / cfg.max_speed)
+    u[:, 3] = extent * (1.0 / cfg.max_size)
     ez, eh = extent[:, 2], np.maximum(extent[:, 0], extent[:, 1])
-    u[:, 4, 0] = np.where(ez + eh > 0, ez / np.where(ez + eh > 0, ez + eh, 1.0), 0.5)
-    u[:, 4, 1] = elongation
+    tot = ez + eh
+    u[:, 4, 0] = np.where(tot > 0, ez / np.where(tot > 0, tot, 1.0), 0.5)
+    u[:, 4, 1] = compactness
     u[:, 4, 2] = 0.5 + 0.5 * cfg.taper_gain * taper
-    u[:, 5] = 0.5 + 0.5 * elongation[:, None] * axis
-    u = np.clip(np.nan_to_num(u, nan=0.0), 0.0, 1.0)
-    u[~visible] = 0.0  # eq. 1
+    u[:, 5, 0:2] = 0.5 + 0.5 * orient
+    u[:, 5, 2] = elongation
+    np.clip(u, 0.0, 1.0, out=u)
+    u[~(visible & np.isfinite(u).all(axis=(1, 2)))] = 0.0  # eq. 1 (and no NaN ever leaves)
     return u
 
 

@@ -6,10 +6,13 @@ fast parameter sweeps of the model; it is not what the child sees. Per object:
 - colour: the object's true colour (ObjectRef.rgba or its visual shape), unlit;
 - centre and extents: the centre and the world-axis extents of its axis-aligned bounding box;
 - motion: the simulator's linear velocity of the link [m/s];
-- principal axis and elongation: from the link's principal moments of inertia (the variance
-  along axis k is proportional to sum(I) / 2 - I_k);
-- taper: a cup's (r(3h/4) - r(h/4)) / (r(3h/4) + r(h/4)) times the z component of its up axis
-  (negative when upside down); 0 for hands;
+- silhouette orientation, elongation and compactness (``features.silhouette_shape``): of the
+  filled hull of the object's outline points projected into the eye that sees it: a cup's base
+  and rim circles (its exact silhouette), else the corners of an equivalent box. The box has the
+  link's principal axes and half extents sqrt(3 var_k), var_k = (sum(I) / 2 - I_k) / mass the
+  variance of the mass along axis k; bodies without mass use their axis-aligned bounding box;
+- taper: a cup's (r(h) - r(h/2)) / (r(h) + r(h/2)) (the widest widths of its top and bottom
+  halves) times the z component of its up axis (negative when upside down); 0 for hands;
 - visibility (eq. 1): the centre inside one eye's view frustum, a clear line of sight from that
   eye to its centre or its top (first ray hit is the object itself, or nothing), and, for a cup,
   not nested (centre inside another cup's volume). Rays do not see bodies whose collision filter
@@ -28,7 +31,7 @@ import pybullet as p
 from .camera import pose_axes
 from .config import CameraConfig
 from .errors import VisionError
-from .features import N_CONTACTS
+from .features import _CONTACT_DIRS, N_CONTACTS, silhouette_shape
 from .source import FrameSource, Measurement, link_pose
 from .watch import Watch
 
@@ -61,26 +64,34 @@ class GroundTruthSource(FrameSource):
                 raise VisionError(f"object {o.object_id!r} has no visual shape and no known colour")
             cols.append(rgb)
         self.colour = np.array(cols, dtype=float)
-        self.var = np.zeros((len(objs), 3))  # variance along the inertial axes, up to a factor
+        self.half = np.zeros((len(objs), 3))  # equivalent box half extents [m], inertial frame
         for i, o in enumerate(objs):
-            inertia = np.asarray(p.getDynamicsInfo(o.body_id, o.link_index, physicsClientId=c)[2], float)
-            self.var[i] = np.maximum(inertia.sum() / 2.0 - inertia, 0.0)
+            info = p.getDynamicsInfo(o.body_id, o.link_index, physicsClientId=c)
+            mass, inertia = float(info[0]), np.asarray(info[2], float)
+            if mass > 0:
+                self.half[i] = np.sqrt(3.0 * np.maximum(inertia.sum() / 2.0 - inertia, 0.0) / mass)
         self.is_cup = np.array([o.kind == "cup" for o in objs])
         rim = np.array([o.radius for o in objs], float)
         base = np.array([o.base_radius for o in objs], float)
-        r3, r1 = base + 0.75 * (rim - base), base + 0.25 * (rim - base)
-        t0 = (r3 - r1) / (r3 + r1)
+        r_mid = 0.5 * (base + rim)  # the camera compares the top half's width with the bottom half's
+        t0 = (rim - r_mid) / (rim + r_mid)
         self.taper0 = np.where(self.is_cup & np.isfinite(t0), t0, 0.0)
         self.radius = rim
+        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        ring = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=1)
+        self.cup_rings = [  # a cup's base and rim circles in its frame (origin at the bottom, +Z up)
+            np.vstack([ring * o.base_radius, ring * o.radius + [0.0, 0.0, o.height]]) if self.is_cup[i] else None
+            for i, o in enumerate(objs)
+        ]
         ty = np.tan(np.deg2rad(cfg.fov) / 2.0)
         self.tan_half = (ty * cfg.width / cfg.height, ty)
 
     def _state(self):
         c, n = self.client, len(self.watch.objects)
         centre, extent = np.zeros((n, 3)), np.zeros((n, 3))
-        vel, axis_w, up_z = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
-        elong = np.zeros(n)
-        order = np.argsort(-self.var, axis=1)
+        vel, up_z = np.zeros((n, 3)), np.zeros(n)
+        outline: list[np.ndarray] = []  # points whose projected hull is the silhouette [m]
+        signs = np.array([(a, b, c) for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)], float)
         for i, o in enumerate(self.watch.objects):
             lo, hi = (np.asarray(v, float) for v in p.getAABB(o.body_id, o.link_index, physicsClientId=c))
             centre[i], extent[i] = 0.5 * (lo + hi), hi - lo
@@ -88,20 +99,24 @@ class GroundTruthSource(FrameSource):
                 com_pos, com_orn = p.getBasePositionAndOrientation(o.body_id, physicsClientId=c)
                 vel[i] = p.getBaseVelocity(o.body_id, physicsClientId=c)[0]
                 _lp, _lo = p.getDynamicsInfo(o.body_id, -1, physicsClientId=c)[3:5]
-                _p, frame_orn = p.multiplyTransforms(com_pos, com_orn, *p.invertTransform(_lp, _lo))
+                frame_pos, frame_orn = p.multiplyTransforms(com_pos, com_orn, *p.invertTransform(_lp, _lo))
             else:
                 st = p.getLinkState(
                     o.body_id, o.link_index, computeLinkVelocity=1, computeForwardKinematics=1,
                     physicsClientId=c,
                 )
-                com_orn, frame_orn, vel[i] = st[1], st[5], st[6]
-            R = np.asarray(p.getMatrixFromQuaternion(com_orn)).reshape(3, 3)
-            a = R[:, order[i, 0]]
-            axis_w[i] = a if a[2] >= 0 else -a
-            v1 = self.var[i, order[i, 0]]
-            elong[i] = 1.0 - self.var[i, order[i, 1]] / v1 if v1 > 0 else 0.0
-            up_z[i] = np.asarray(p.getMatrixFromQuaternion(frame_orn)).reshape(3, 3)[2, 2]
-        return centre, extent, vel, axis_w, elong, up_z
+                com_orn, frame_pos, frame_orn, vel[i] = st[1], st[4], st[5], st[6]
+            frame_R = np.asarray(p.getMatrixFromQuaternion(frame_orn)).reshape(3, 3)
+            if self.is_cup[i] and np.isfinite(self.radius[i]) and np.isfinite(o.base_radius):
+                outline.append(np.asarray(frame_pos, float) + self.cup_rings[i] @ frame_R.T)
+            elif self.half[i].any():
+                R = np.asarray(p.getMatrixFromQuaternion(com_orn)).reshape(3, 3)
+                com = np.asarray(st[0] if o.link_index >= 0 else com_pos, float)
+                outline.append(com + (signs * self.half[i]) @ R.T)
+            else:
+                outline.append(centre[i] + signs * extent[i] / 2)
+            up_z[i] = frame_R[2, 2]
+        return centre, extent, vel, outline, up_z
 
     def _nested(self, centre: np.ndarray, extent: np.ndarray) -> np.ndarray:
         """(n,) bool: a cup whose centre lies inside another (larger) cup's volume."""
@@ -137,7 +152,7 @@ class GroundTruthSource(FrameSource):
 
     def measure(self) -> Measurement:
         objs, n = self.watch.objects, len(self.watch.objects)
-        centre, extent, vel, axis, elong, up_z = self._state()
+        centre, extent, vel, outline, up_z = self._state()
         top = centre + np.c_[np.zeros((n, 2)), 0.45 * extent[:, 2]]
         owners = [(o.body_id, o.link_index) for o in objs]
         heads = self.watch.caretaker_head
@@ -163,11 +178,27 @@ class GroundTruthSource(FrameSource):
                 head_seen = head_seen or bool(hv.any())
         visible = (seen_by >= 0) & ~self._nested(centre, extent)
         contact = self._contact_colours(centre, extent, visible, seen_by, eyes)
-        taper = self.taper0 * up_z
+        orient, elong, compact = self._silhouettes(outline, visible, seen_by, eyes)
         return Measurement(
-            visible=visible, colour=self.colour.copy(), centre=centre, extent=extent, axis=axis,
-            elongation=elong, taper=taper, contact_colour=contact, head_visible=head_seen, velocity=vel,
+            visible=visible, colour=self.colour.copy(), centre=centre, extent=extent, orient=orient,
+            elongation=elong, compactness=compact, taper=self.taper0 * up_z, contact_colour=contact,
+            head_visible=head_seen, velocity=vel,
         )
+
+    def _silhouettes(self, outline, visible, seen_by, eyes):
+        """Silhouette shape of each visible object (the projected hull of its outline points)."""
+        n = len(outline)
+        area, mu, h = np.zeros(n), np.zeros((n, 3)), np.zeros((n, N_CONTACTS))
+        half_w, half_h = self.cfg.width / 2.0, self.cfg.height / 2.0
+        for i in np.flatnonzero(visible):
+            eye, f, u = eyes[seen_by[i]]
+            v = outline[i] - eye
+            depth = np.maximum(v @ f, 1e-6)
+            pts = np.stack([(v @ np.cross(f, u)) / depth / self.tan_half[0] * half_w,
+                            (v @ u) / depth / self.tan_half[1] * half_h], axis=1)  # [px], y up
+            area[i], c, mu[i] = _silhouette_moments(pts)
+            h[i] = ((pts - c) @ _CONTACT_DIRS.T).max(axis=0)
+        return silhouette_shape(area, mu[:, 0], mu[:, 1], mu[:, 2], h)
 
     def _contact_colours(self, centre, extent, visible, seen_by, eyes) -> np.ndarray:
         n = len(centre)
@@ -190,3 +221,34 @@ class GroundTruthSource(FrameSource):
         cols = np.array([self.palette.get((h[0], h[1]), BACKGROUND_RGB) if h[0] >= 0 else BACKGROUND_RGB for h in hits])
         out[idx] = cols.reshape(idx.size, N_CONTACTS, 3).mean(axis=1)
         return out
+
+
+def _silhouette_moments(pts: np.ndarray) -> tuple[float, np.ndarray, tuple[float, float, float]]:
+    """Area, centroid and central second moments (mu20, mu11, mu02) of the filled convex hull of
+    a few 2D points (monotone chain hull, then the polygon's moments by Green's theorem)."""
+    q = sorted(map(tuple, pts))
+
+    def chain(seq):
+        out: list[tuple] = []
+        for pt in seq:
+            while len(out) >= 2 and (
+                (out[-1][0] - out[-2][0]) * (pt[1] - out[-2][1]) - (out[-1][1] - out[-2][1]) * (pt[0] - out[-2][0])
+            ) <= 0:
+                out.pop()
+            out.append(pt)
+        return out[:-1]
+
+    hull = np.array(chain(q) + chain(q[::-1]), dtype=float)  # counter-clockwise
+    if len(hull) < 3:
+        return 0.0, np.asarray(pts, float).mean(axis=0), (0.0, 0.0, 0.0)
+    x, y = hull[:, 0], hull[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cr = x * y1 - x1 * y
+    area = 0.5 * cr.sum()
+    cx = ((x + x1) * cr).sum() / (6.0 * area)
+    cy = ((y + y1) * cr).sum() / (6.0 * area)
+    ixx = ((x * x + x * x1 + x1 * x1) * cr).sum() / 12.0
+    iyy = ((y * y + y * y1 + y1 * y1) * cr).sum() / 12.0
+    ixy = ((x * y1 + 2 * x * y + 2 * x1 * y1 + x1 * y) * cr).sum() / 24.0
+    mu = (ixx / area - cx * cx, ixy / area - cx * cy, iyy / area - cy * cy)
+    return float(area), np.array([cx, cy]), mu

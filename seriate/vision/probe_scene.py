@@ -67,7 +67,7 @@ def cup_body(client: int, pos, base_radius: float, rim_radius: float, height: fl
         kinds.append(p.GEOM_BOX)
         sizes.append((wall / 2, width / 2, length / 2))
         poses.append((r_mid * math.cos(phi), r_mid * math.sin(phi), height / 2))
-        orns.append(p.getQuaternionFromEuler((0.0, -alpha, phi)))
+        orns.append(p.getQuaternionFromEuler((0.0, alpha, phi)))  # top leans outwards
     half = [s if s is not None else [0, 0, 0] for s in sizes]
     vis = p.createVisualShapeArray(
         shapeTypes=kinds, halfExtents=half, radii=[base_radius] + [0] * N_WALLS,

@@ -1,7 +1,7 @@
 """What both frame sources share: the frame clock, motion from successive frames, assembly.
 
 A source (``CameraSource`` in ``eyes.py``, ``GroundTruthSource`` in ``ground_truth.py``) measures
-per-object colour, centre, extents, principal axis, taper and contact colour; ``FrameSource``
+per-object colour, centre, extents, silhouette shape, taper and contact colour; ``FrameSource``
 turns them into a :class:`FeatureFrame` (eqs. 1, 2) and keeps the previous frame's centres for
 the motion channel. ``poll(t)`` returns a frame when one is due at ``cfg.fps`` of simulated time.
 """
@@ -29,8 +29,9 @@ class Measurement:
     colour: np.ndarray  # (n, 3) [0, 1]
     centre: np.ndarray  # (n, 3) world [m]
     extent: np.ndarray  # (n, 3) world-axis extents [m]
-    axis: np.ndarray  # (n, 3) principal axis, unit, a_z >= 0
-    elongation: np.ndarray  # (n,) [0, 1]
+    orient: np.ndarray  # (n, 2) elongation * (cos 2 theta, sin 2 theta), image principal axis
+    elongation: np.ndarray  # (n,) [0, 1] of the silhouette
+    compactness: np.ndarray  # (n,) [0, 1] silhouette area / its support hexagon's
     taper: np.ndarray  # (n,) [-1, 1]
     contact_colour: np.ndarray  # (n, 3) [0, 1], eq. 2
     head_visible: bool  # the caretaker's head is in view
@@ -85,7 +86,7 @@ class FrameSource(ABC):
 def assemble(src: FrameSource, t: float, m: Measurement, velocity: np.ndarray) -> FeatureFrame:
     cfg, vis = src.cfg, m.visible
     units = encode_units(
-        m.colour, m.centre, velocity, m.extent, m.axis, m.elongation, m.taper, vis, cfg
+        m.colour, m.centre, velocity, m.extent, m.orient, m.elongation, m.compactness, m.taper, vis, cfg
     )  # eq. 1
     motion = units[:, 2]
     ctx = motion[vis].mean(axis=0) if vis.any() else np.zeros(3)  # eq. 2, all objects in view

@@ -26,7 +26,8 @@ def step_box(
 
     q, q_min, q_max: (n,) [rad] (infinite bounds allowed); v_max: (n,) [rad] / [s]; dt [s].
     """
-    step_max = v_max * dt
+    s = v_max * dt
+    step_max = np.array([[-s, -s], [s, s]])
     box = np.empty((2, len(q)))
     step_box_into(q, np.array([q_min, q_max]), step_max, gain, box)
     lb[:], ub[:] = box
@@ -35,12 +36,13 @@ def step_box(
 def step_box_into(q: np.ndarray, q_lim: np.ndarray, step_max: np.ndarray, gain: float, box: np.ndarray) -> None:
     """The same box, written into ``box`` (2, n) [rad] (rows lb, ub) without allocating.
 
-    q_lim: (2, n) [rad] rows q_min, q_max; step_max: (n,) [rad] = v_max * dt.
+    q_lim: (2, n) [rad] rows q_min, q_max; step_max: (2, 2, n) [rad], ``step_max[0]`` both rows
+    -v_max * dt, ``step_max[1]`` both rows v_max * dt.
     """
     np.subtract(q_lim, q, out=box)
-    box *= gain
-    np.minimum(box, step_max, out=box)
-    np.maximum(box, -step_max, out=box)
+    np.multiply(box, gain, out=box)
+    np.minimum(box, step_max[1], out=box)
+    np.maximum(box, step_max[0], out=box)
 
 
 def outside(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, tol: float) -> np.ndarray:

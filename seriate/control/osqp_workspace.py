@@ -19,6 +19,7 @@ from ..errors import ControlError
 
 _STATUS_NAMES = {s.value: s.name[5:].lower().replace("_", " ") for s in osqp.SolverStatus}
 # solved, solved inaccurate, maximum iterations reached: the iterate is usable (then clipped)
+_CHECK_EVERY = 10  # iterations between termination checks (OSQP's default 25 overshoots)
 _SOLVED = osqp.SolverStatus.OSQP_SOLVED.value
 _USABLE = (osqp.SolverStatus.OSQP_SOLVED.value, osqp.SolverStatus.OSQP_SOLVED_INACCURATE.value,
            osqp.SolverStatus.OSQP_MAX_ITER_REACHED.value)
@@ -41,7 +42,7 @@ class OSQPWorkspace:
             self._osqp.setup(
                 P, np.zeros(n), A, -np.ones(n), np.ones(n),
                 eps_abs=eps, eps_rel=eps, max_iter=max_iter,
-                warm_starting=True, verbose=False, **settings,
+                warm_starting=True, verbose=False, check_termination=_CHECK_EVERY, **settings,
             )
         except Exception as exc:  # osqp raises ValueError/OSQPException on setup errors
             raise ControlError(f"OSQP setup failed for {n} variables: {exc}") from None

@@ -29,7 +29,7 @@ from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
-from .tasks import gaze_task, orientation_task, position_task, posture_task, rotation_angle
+from .tasks import gaze_task, orientation_task, pose_task, position_task, posture_task, rotation_angle
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
@@ -108,12 +108,13 @@ class QPController(KinematicSolver):
         self._q_lim = np.array([self.q_min, self.q_max])  # (2, n) [rad]
         self._box = np.empty((2, n))  # [rad] rows lb, ub of the step
         self._dt = _NAN
-        self._step_max = np.empty(n)  # [rad] v_max * dt
+        self._step_max = np.empty((2, 2, n))  # [rad] -v_max dt (rows of [0]), v_max dt ([1])
         self._H = np.empty((n, n))
         self._H_diag = self._H.reshape(-1)[:: n + 1]  # a view of H's diagonal
         self._checked: tuple = (None, None, None, None)  # the Targets last validated, held
         gain = cfg.task_gain
         self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2 for k in ("position", "orientation", "gaze", "posture")}
+        self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)  # pose task rows
         self._k_posture = -self._w2["posture"] * gain  # c = k (q_ref - q) for the posture task
         self._cache_key = b""
         self._cache: tuple = ()
@@ -130,7 +131,7 @@ class QPController(KinematicSolver):
             for fid in self._frames:
                 J = pin.computeFrameJacobian(m, d, q, fid, _LWA)  # along the chain; sets d.oMf[fid]
                 T = d.oMf[fid].homogeneous  # a copy
-                out.append((T[:3, 3], T[:3, :3], np.ascontiguousarray(J[:, sv])))
+                out.append((T[:3, 3], T[:3, :3], J[:, sv]))
             self._cache_key, self._cache = key, tuple(out)
         return self._cache
 
@@ -146,8 +147,9 @@ class QPController(KinematicSolver):
         w2 = self._w2
         if hp is not None:
             e = hp - kin[0][0]
-            E = w2["position"] * float(e @ e)
-            pe = math.sqrt(e @ e)
+            ee = float(e @ e)
+            E = w2["position"] * ee
+            pe = math.sqrt(ee)
         if hr is not None:
             re = rotation_angle(kin[0][1], hr)
             E += w2["orientation"] * re * re
@@ -204,8 +206,9 @@ class QPController(KinematicSolver):
             if not (dt > 0.0 and math.isfinite(dt)):
                 raise ControlError(f"control step dt = {dt!r} s must be a positive number")
             self._dt = dt
-            np.multiply(self.v_max, dt, out=self._step_max)
-            self._step_max_max = float(self._step_max.max())
+            s = self.v_max * dt
+            self._step_max[0], self._step_max[1] = -s, s
+            self._step_max_max = float(s.max())
         qc = q[self._sq]
         if self._refuse:
             self._refuse_outside(qc)
@@ -219,11 +222,14 @@ class QPController(KinematicSolver):
         E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
         first = True
         kin = self._kinematics(q)
-        if hp is not None:
+        if hp is not None and hr is not None:  # both as one 6-D task, rows weighted by cost
+            E0 += _add_weighted_task(H, c, first, self._cost6, gain, *pose_task(*kin[0], hp, hr))
+            first = False
+        elif hp is not None:
             p, _, J6 = kin[0]
             E0 += _add_task(H, c, first, w2["position"], gain, *position_task(p, J6, hp))
             first = False
-        if hr is not None:
+        elif hr is not None:
             _, R, J6 = kin[0]
             E0 += _add_task(H, c, first, w2["orientation"], gain, *orientation_task(R, J6, hr))
             first = False
@@ -241,7 +247,7 @@ class QPController(KinematicSolver):
         x = self.backend.solve(H, c, lb, ub)
         dq = np.maximum(x, lb)
         np.minimum(dq, ub, out=dq)  # the final clip: no limit is ever exceeded
-        excess = 0.0
+        excess, status = 0.0, "solved"
         if not self.backend.solved:  # a solved QP is inside its box to solver precision; else
             # (OSQP's iteration limit, or a backend that reports no status) clip and check
             x -= dq
@@ -251,6 +257,7 @@ class QPController(KinematicSolver):
                     f"QP solver {cfg.qp_backend!r} returned a step {excess:.2e} rad outside the "
                     f"joint limits ({self.backend.status})"
                 )
+            status = self.backend.status
         q_next = q.copy()
         q_next[self._sq] += dq
         pe, re, ge = self._errors(q_next, targets)
@@ -261,7 +268,7 @@ class QPController(KinematicSolver):
         dq /= dt
         return StepResult(
             q=q_next, dq=dq, position_error=pe, rotation_error=re, gaze_error=ge,
-            info={"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": self.backend.status},
+            info={"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": status},
         )
 
     # -- a whole motion ------------------------------------------------------------------------
@@ -299,8 +306,28 @@ def _add_task(H, c, first, w2, gain, e, J) -> float:
     """
     if first:
         np.dot(J.T, J, out=H)
-        H *= w2
+        if w2 != 1.0:
+            H *= w2
     else:
         H += w2 * (J.T @ J)
-    c -= (w2 * gain) * (e @ J)
-    return w2 * float(e @ e)
+    ee = float(e @ e)
+    e = e @ J
+    if w2 * gain != 1.0:
+        e *= w2 * gain
+    c -= e
+    return w2 * ee
+
+
+def _add_weighted_task(H, c, first, cost, gain, e, J) -> float:
+    """The same with one cost per row: |diag(cost) (J dq - gain e)|^2; returns |diag(cost) e|^2."""
+    Jw = J * cost[:, None]
+    ew = e * cost
+    if first:
+        np.dot(Jw.T, Jw, out=H)
+    else:
+        H += Jw.T @ Jw
+    g = ew @ Jw
+    if gain != 1.0:
+        g *= gain
+    c -= g
+    return float(ew @ ew)

@@ -26,9 +26,16 @@ def orientation_task(R: np.ndarray, J6: np.ndarray, R_target: np.ndarray) -> tup
     return pin.log3(R_target @ R.T), J6[3:]
 
 
+def pose_task(
+    p: np.ndarray, R: np.ndarray, J6: np.ndarray, p_target: np.ndarray, R_target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position [m] and rotation [rad] errors stacked (6,), with the whole Jacobian (6, n)."""
+    return np.concatenate((p_target - p, pin.log3(R_target @ R.T))), J6
+
+
 def rotation_angle(R: np.ndarray, R_target: np.ndarray) -> float:
     """Angle [rad] of the rotation between ``R`` and ``R_target``."""
-    c = 0.5 * (float(np.trace(R_target @ R.T)) - 1.0)
+    c = 0.5 * (float(np.vdot(R_target, R)) - 1.0)  # trace(R_target R^T) = sum of R_target * R
     return math.acos(max(-1.0, min(1.0, c)))
 
 

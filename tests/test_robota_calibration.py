@@ -148,3 +148,52 @@ def test_tool_non_interactive_on_the_emulator(tmp_path):
     assert r.returncode == 2 and "does not exist" in r.stderr
     r = _tool("--port", "/dev/ttyUSB9", "--non-interactive")
     assert r.returncode == 2 and "only the emulator" in r.stderr
+
+
+class _Person:
+    """Reads the console prompts and moves the emulated arm by hand, then presses Enter."""
+
+    def __init__(self, emu):
+        self.emu, self.prompt, self.shown = emu, "", []
+        self.hands = C.EmulatorOperator(emu)
+
+    def show(self, text):
+        self.shown.append(text)
+        self.prompt = text
+
+    def ask(self, question):
+        import time
+
+        if question:  # a yes/no question: directions are right
+            return "y"
+        p = self.prompt
+        if p.startswith("Joint "):
+            j = int(p.split()[1]) - 1
+            spec = self.emu._servos[j].spec
+            for raw in (spec.hard_min - 100, spec.hard_max + 100, spec.start):  # to each stop, held there
+                self.emu.move_by_hand(j, raw)
+                time.sleep(0.06)
+        elif p.startswith("Hold the arm"):
+            self.hands.hold_zero_pose(lambda: None)
+        elif p.startswith("From the zero pose"):
+            j = int(p.split()[6]) - 1
+            self.hands.move_positive(j, "", lambda: None)
+        time.sleep(0.05)  # the person holds still while the driver samples
+        return ""
+
+
+def test_interactive_procedure_with_a_person_at_the_console(server):
+    person = _Person(server.emulator)
+    with RobotaDriver(server.path) as arm:
+        cal = C.calibrate(arm, C.ConsoleOperator(show=person.show, ask=person.ask), ROBOTA_JOINTS)
+    assert cal == load_calibration(SHIPPED)
+    assert any("zero pose" in s for s in person.shown) and server.emulator.torque_mask == 0
+
+
+def test_console_closed_abandons_the_calibration(server):
+    def closed(_question):
+        raise EOFError
+
+    with RobotaDriver(server.path) as arm:
+        with pytest.raises(CalibrationError, match="no answer from the console"):
+            C.calibrate(arm, C.ConsoleOperator(show=lambda s: None, ask=closed), ROBOTA_JOINTS)

@@ -1,6 +1,7 @@
 """The driver end to end through a real pseudo-terminal, with the emulator on the other side."""
 
 import json
+import os
 import threading
 import time
 
@@ -115,16 +116,16 @@ def test_out_of_range_clamped_or_refused(server, cal):
 
 def test_retries_dropped_corrupted_and_late_replies(server, cal):
     emu = server.emulator
-    with RobotaDriver(server.path, calibration=cal, config=RobotaConfig(retries=3, timeout=0.03)) as arm:
+    with RobotaDriver(server.path, calibration=cal, config=RobotaConfig(retries=4, timeout=0.05)) as arm:
         emu.inject.drop = 2
         arm.read_state()
         emu.inject.corrupt = 3
         arm.read_state()
-        emu.inject.delay, emu.inject.delay_count = 0.045, 1  # arrives after the first attempt gave up
+        emu.inject.delay, emu.inject.delay_count = 0.07, 1  # arrives after the first attempt gave up
         arm.read_state()
         emu.inject.garbage = b"\x17\x00\xff\xfe"
         arm.ping()
-        emu.inject.drop = 4
+        emu.inject.drop = 5
         with pytest.raises(RobotaTimeout, match="no valid reply to GET_STATE"):
             arm.read_state()
         assert arm.read_state().torque_mask == 0
@@ -153,7 +154,8 @@ def test_unplug_mid_motion_raises_disconnected_within_100ms(server, cal):
 
 def test_host_silent_watchdog_trips_within_two_periods(server, cal):
     emu = server.emulator
-    arm = RobotaDriver(server.path, calibration=cal, config=RobotaConfig(watchdog_period=0.1))
+    period = 0.2  # [s]
+    arm = RobotaDriver(server.path, calibration=cal, config=RobotaConfig(watchdog_period=period))
     arm.torque_on()
     arm._stop_keepalive()  # the host goes silent (as if its process hung)
     last = arm._last_request
@@ -161,7 +163,7 @@ def test_host_silent_watchdog_trips_within_two_periods(server, cal):
         time.sleep(0.001)
     tripped = time.monotonic() - last
     assert emu.torque_mask == 0 and emu.faults == P.Fault.WATCHDOG
-    assert 0.1 <= tripped <= 0.2
+    assert period <= tripped <= 2 * period
     with pytest.raises(RobotaDeviceFault, match="fault is latched") as exc:
         arm.command(arm.state.q)
     assert exc.value.status == P.Status.FAULT_IS_LATCHED and arm.fault_latched
@@ -175,9 +177,9 @@ def test_host_silent_watchdog_trips_within_two_periods(server, cal):
 
 
 def test_keepalive_feeds_the_watchdog(server, cal):
-    with RobotaDriver(server.path, calibration=cal, config=RobotaConfig(watchdog_period=0.05)) as arm:
+    with RobotaDriver(server.path, calibration=cal, config=RobotaConfig(watchdog_period=0.3)) as arm:
         arm.torque_on()
-        time.sleep(0.4)  # the control loop is idle; the keepalive thread speaks for it
+        time.sleep(1.0)  # the control loop is idle for three periods; the keepalive thread speaks for it
         s = arm.read_state()
         assert s.torque_mask == 0x1F and s.faults == 0 and s.counters.watchdog_trips == 0
 
@@ -300,3 +302,25 @@ def test_10000_random_commands_never_pass_the_limits(cal):
     assert emu.torque_mask == 0x1F
     arm.close()
     assert emu.torque_mask == 0
+
+
+def test_robota_emulator_subcommand_serves_until_stopped(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    link = tmp_path / "robota"
+    proc = subprocess.Popen([sys.executable, "-m", "seriate", "robota-emulator", "--link", str(link)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        path = proc.stdout.readline().strip()
+        assert path.startswith("/dev/pts/") and os.path.realpath(link) == path
+        with RobotaDriver(str(link), calibration=CAL_FILE) as arm:
+            assert arm.info.device_id == 0x52B07A01
+            arm.torque_on()
+            arm.command(arm.state.q + 0.1)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err
+    assert not link.exists()

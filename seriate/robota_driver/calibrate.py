@@ -42,16 +42,30 @@ class Operator(Protocol):
 class ConsoleOperator:
     """A person following prompts; Enter ends each step while the joints are being sampled."""
 
+    def __init__(self, show: Callable[[str], None] = print, ask: Callable[[str], str] = input) -> None:
+        self.show, self.ask = show, ask
+
     def say(self, text: str) -> None:
-        print(text, flush=True)
+        self.show(text)
 
     def _until_enter(self, prompt: str, sample: Callable[[], None]) -> None:
-        print(prompt + " [Enter when done]", flush=True)
+        self.show(prompt + " [Enter when done]")
         done = threading.Event()
-        threading.Thread(target=lambda: (input(), done.set()), daemon=True).start()
+        failed: list[BaseException] = []
+
+        def wait_for_enter() -> None:
+            try:
+                self.ask("")
+            except BaseException as exc:  # EOF on a closed console: end the step, report it
+                failed.append(exc)
+            done.set()
+
+        threading.Thread(target=wait_for_enter, daemon=True).start()
         while not done.is_set():
             sample()
             time.sleep(SAMPLE_PERIOD)
+        if failed:
+            raise CalibrationError(f"no answer from the console ({type(failed[0]).__name__}); calibration abandoned, nothing written")
         sample()
 
     def sweep(self, joint, name, sample):
@@ -64,7 +78,7 @@ class ConsoleOperator:
         self._until_enter(f"From the zero pose, move joint {joint + 1} ({name}) about 20 degrees in its positive direction and hold it", sample)
 
     def confirm(self, question: str) -> bool:
-        return input(question + " [Y/n] ").strip().lower() in ("", "y", "yes")
+        return self.ask(question + " [Y/n] ").strip().lower() in ("", "y", "yes")
 
 
 class EmulatorOperator:

@@ -1,0 +1,220 @@
+"""Cell assemblies (section 5.3.3): creation, feature learning, satisfaction, activity, precedence.
+
+All assemblies live in preallocated numpy arrays that double when full; the tick loop has no
+Python object per assembly. An assembly i is a copy of the information at the focused location
+when an event was detected there:
+
+- members: the objects of the OR subnetwork there (visible and nested), and its feature
+  constraints F^CA_i = every OR feature of those objects (each feature of a visible object is
+  active: it had an event when the object first appeared, its units jumping from zero, eq. 1);
+- w^CA (initialised to w^OR, eq. 13 afterwards) and the feature threshold Theta^CA-F (the running
+  mean of w^CA V^F over the ticks the assembly is satisfied) are kept per object-feature entry;
+- location: where it was made; it perceives its members only there, within ``location_radius``
+  ("a distinct CA is created corresponding to each location and event", 6.2);
+- V^SA-O_i = 1 when the focus covers one of its members (the focused object, its subnetwork and
+  objects within ``focus_radius`` of it), and the members are at the CA's location;
+- A/B of eq. 15: ``per_feature`` sums min(Theta_k, d_k) and max(Theta_k, d_k) over the entries k,
+  d_k = w^OR_k V^F_k of the objects now in its members' subnetwork(s) (a positive, symmetric similarity that equals the
+  paper's min/max when there is one entry); ``paper_sum`` takes min/max of the two sums, as in the
+  paper, where "different combinations of features can satisfy the threshold" (5.3.3);
+- S_i = H(A/B, theta_s) V^SA-O_i (eq. 15), V_i(t) = F_mem(S_i + tau V_i(t - 1)) (eq. 14);
+- states: satisfied (S > 0), maximally satisfied (in each subnetwork, the newest satisfied one,
+  see ``_maximally_satisfied``), active (V > theta_active), silent (otherwise);
+- precedence (5.4) is learnt by the maximally satisfied CAs from the other active ones: the
+  paper's r_ji encodes "the distance between the moments when the two CAs maximally satisfied
+  the state of the world", and a state that recurs (the recursion of the nesting task makes a
+  cup held over its recipient look like the grasp of the next step) then does not learn links
+  from CAs that come after its own moment.
+
+An event makes a new assembly only if no assembly with the same members is satisfied already
+(the event is new to the structure).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..configbase import validate
+from .config import AssemblyConfig
+from .precedence import precedence_update
+from .recognition import N_F
+from .units import F_mem, H_threshold
+
+SILENT, ACTIVE, SATISFIED, MAX_SATISFIED = 0, 1, 2, 3
+STATE_NAMES = ("silent", "active", "satisfied", "maximally satisfied")
+KINDS = ("visible", "shape", "grasp", "carry", "nest", "reach", "release", "contact", "move", "rotate", "change")
+
+
+class CellAssemblies:
+    """The CA layer over n objects (entries = n objects x 5 OR features)."""
+
+    def __init__(self, cfg: AssemblyConfig, n_objects: int):
+        validate(cfg, prefix="model.assemblies.")
+        self.cfg = cfg
+        self.n_obj = n_objects
+        self.E = n_objects * N_F
+        self.m = 0
+        self._alloc(cfg.capacity)
+
+    # -- storage -------------------------------------------------------------------------------
+    def _alloc(self, cap: int) -> None:
+        n, E = self.n_obj, self.E
+        self.cap = cap
+        self.members = np.zeros((cap, n), bool)
+        self.mask = np.zeros((cap, E), bool)
+        self.w = np.zeros((cap, E))  # w^CA-F, eq. 13
+        self.theta = np.zeros((cap, E))  # Theta^CA-F per entry (masked)
+        self.n_upd = np.zeros(cap, np.int64)
+        self.loc = np.full((cap, 3), np.nan)  # [m]
+        self.kind = np.zeros(cap, np.int16)
+        self.visible_ca = np.zeros(cap, bool)
+        self.created_t = np.full(cap, np.nan)  # [s]
+        self.V = np.zeros(cap)  # eq. 14
+        self.S = np.zeros(cap)  # eq. 15
+        self.AB = np.zeros(cap)
+        self.state = np.zeros(cap, np.int8)
+        self.group = np.full(cap, -1, np.int64)  # subnetwork label the CA's members are in now
+        self.W_P = np.zeros((cap, cap))  # W_P[j, i] = w_ji^CA-P (section 5.4)
+
+    def _grow(self) -> None:
+        old = {k: getattr(self, k) for k in ("members", "mask", "w", "theta", "n_upd", "loc",
+                                             "kind", "visible_ca", "created_t", "V", "S", "AB", "state", "group", "W_P")}
+        m = self.m
+        self._alloc(2 * self.cap)
+        for k, a in old.items():
+            if k == "W_P":
+                self.W_P[:m, :m] = a[:m, :m]
+            else:
+                getattr(self, k)[:m] = a[:m]
+
+    def add(self, members: np.ndarray, drive: np.ndarray, w_or: np.ndarray, location: np.ndarray,
+            kind: str, t: float, visible: bool = False) -> int:
+        """Create an assembly inheriting the features of ``members`` (n,) bool; ``drive`` and ``w_or``
+        are the (n, 5) current w^OR V^F and w^OR. Returns its index."""
+        if self.m == self.cap:
+            self._grow()
+        i = self.m
+        mask = np.repeat(members, N_F)
+        self.members[i] = members
+        self.mask[i] = mask
+        self.w[i] = np.where(mask, w_or.reshape(-1), 0.0)
+        self.theta[i] = np.where(mask, drive.reshape(-1), 0.0)
+        self.n_upd[i] = 1
+        self.loc[i] = location
+        self.kind[i] = KINDS.index(kind)
+        self.visible_ca[i] = visible
+        self.created_t[i] = t
+        self.V[i] = 0.0
+        self.S[i] = self.AB[i] = 1.0  # a copy of what the focus sees satisfies it at creation
+        self.state[i] = SATISFIED
+        self.W_P[i, : self.m + 1] = 0.0
+        self.W_P[: self.m + 1, i] = 0.0
+        self.m += 1
+        return i
+
+    # -- eq. 15 ----------------------------------------------------------------------------------
+    def _ab(self, theta: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """A/B of eq. 15 for rows of thresholds ``theta`` (k, E) against drives ``d`` (k, E)."""
+        if self.cfg.satisfaction == "every_feature":
+            lo, hi = np.minimum(theta, d), np.maximum(theta, d)
+            ratio = np.divide(lo, hi, out=np.ones_like(lo), where=hi > 0)
+            return np.where(hi.any(axis=1), ratio.min(axis=1), 0.0)
+        if self.cfg.satisfaction == "feature_sum":
+            A = np.minimum(theta, d).sum(axis=1)
+            B = np.maximum(theta, d).sum(axis=1)
+        else:
+            st, sd = theta.sum(axis=1), d.sum(axis=1)
+            A, B = np.minimum(st, sd), np.maximum(st, sd)
+        return np.divide(A, B, out=np.zeros(len(theta)), where=B > 0)
+
+    def satisfaction(self, net: np.ndarray, position: np.ndarray, drive: np.ndarray,
+                     in_focus: np.ndarray) -> None:
+        """A/B, V^SA-O and S (eq. 15) of every assembly, and its subnetwork ``group``.
+
+        net: (n,) subnetwork label of each object (-1 out of view); position: (n, 3) [m];
+        drive: (n, 5) w^OR V^F; in_focus: (n,) bool, the objects the focus covers. Each assembly
+        compares its thresholds with the current drives of the subnetwork(s) its members are in.
+        """
+        m, n = self.m, self.n_obj
+        if m == 0:
+            return
+        onehot = (net[:, None] == np.arange(n)[None, :]) & (net[:, None] >= 0)  # (n objects, n labels)
+        mem = self.members[:m]
+        nets = (mem.astype(np.int32) @ onehot.astype(np.int32)) > 0  # (m, labels) subnetworks touched
+        here = (nets.astype(np.int32) @ onehot.T.astype(np.int32)) > 0  # (m, n) objects there now
+        d = np.repeat(here, N_F, axis=1) * drive.reshape(1, -1)
+        AB = self._ab(self.theta[:m], d)
+        pos = np.nan_to_num(position, nan=0.0)
+        seen = mem & np.all(np.isfinite(position), axis=1)[None, :]
+        cnt = seen.sum(axis=1)
+        centre = (seen.astype(float) @ pos) / np.maximum(cnt, 1)[:, None]
+        dist = np.linalg.norm(centre - np.nan_to_num(self.loc[:m], nan=np.inf), axis=1)
+        placed = (cnt > 0) & (dist < self.cfg.location_radius)
+        sees = (mem & in_focus[None, :]).any(axis=1) & placed  # V^SA-O_i
+        self.AB[:m] = np.where(sees, AB, 0.0)
+        self.S[:m] = H_threshold(self.AB[:m], self.cfg.theta_s) * sees
+        self.group[:m] = np.where(nets.any(axis=1), np.argmax(nets, axis=1), -1)
+
+    def knows(self, members: np.ndarray, centre: np.ndarray, d: np.ndarray) -> bool:
+        """True if an assembly with exactly these members, made near ``centre`` [m], is satisfied by
+        the drives ``d`` (E,) of their subnetwork."""
+        m = self.m
+        dist = np.linalg.norm(np.nan_to_num(self.loc[:m] - centre, nan=np.inf), axis=1)
+        near = dist < self.cfg.location_radius
+        same = np.flatnonzero(np.all(self.members[:m] == members, axis=1) & near)
+        if same.size == 0:
+            return False
+        return bool((self._ab(self.theta[same], np.tile(d, (same.size, 1))) > self.cfg.theta_s).any())
+
+    def newest_kind(self, members: np.ndarray) -> int:
+        """Kind code of the newest assembly with exactly these members, or -1."""
+        same = np.flatnonzero(np.all(self.members[: self.m] == members, axis=1))
+        return int(self.kind[same[-1]]) if same.size else -1
+
+    # -- eqs. 13, 14 and precedence ---------------------------------------------------------------
+    def update(self, V_F: np.ndarray, dV_F: np.ndarray) -> None:
+        """Activities (eq. 14), thresholds, feature weights (eq. 13), precedence links (5.4)."""
+        m, cfg = self.m, self.cfg
+        if m == 0:
+            return
+        V = F_mem(self.S[:m] + cfg.tau * self.V[:m])  # eq. 14
+        self.V[:m] = V
+        sat = self.S[:m] > 0
+        vf, dv = V_F.reshape(-1), np.abs(dV_F.reshape(-1))
+        mask, w = self.mask[:m], self.w[:m]
+        if sat.any():  # running feature threshold over the ticks the CA is satisfied
+            n = self.n_upd[:m][sat][:, None]
+            th = (self.theta[:m][sat] * n + np.where(mask[sat], w[sat] * vf, 0.0)) / (n + 1)
+            self.theta[:m][sat] = th
+            self.n_upd[:m][sat] += 1
+        dw = cfg.eta_CA * V[:, None] * ((1.0 - dv) * (vf - w) - dv * w)  # eq. 13
+        self.w[:m] = np.where(mask, w + dw, 0.0)
+        active = V > cfg.theta_active
+        best = self._maximally_satisfied(sat)
+        precedence_update(self.W_P[:m, :m], V, best, active, cfg.eta)
+        state = np.where(active, ACTIVE, SILENT).astype(np.int8)
+        state[sat] = SATISFIED
+        state[best] = MAX_SATISFIED
+        self.state[:m] = state
+
+    def _maximally_satisfied(self, sat: np.ndarray) -> np.ndarray:
+        """(m,) bool: in each subnetwork, the maximally satisfied CA: the newest satisfied one.
+
+        The newest copy of a state is the one that satisfies the present best: "with the creation
+        of any new CA, early CAs tend to satisfy in a smaller manner the CSW" (5.3.3). Ranking by
+        A/B instead lets a state that recurs in the nesting task (a hand holding a cup over its
+        recipient looks like the grasp of the next step) learn precedence links from the CAs that
+        came after its own moment; on the scripted demonstrations the order read back then fails
+        in 20 of 20 seeds, against 0 of 60 with the newest.
+        """
+        m = self.m
+        best = np.zeros(m, bool)
+        idx = np.flatnonzero(sat)
+        if idx.size == 0:
+            return best
+        g = self.group[idx]
+        order = np.lexsort((-idx, g))  # by group, newest first
+        first = np.ones(idx.size, bool)
+        first[1:] = g[order][1:] != g[order][:-1]
+        best[idx[order][first]] = True
+        return best

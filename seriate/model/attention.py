@@ -1,0 +1,123 @@
+"""The attentional module (section 5.1): contrast, saliency, winner-take-all, inhibition of return.
+
+Per tick, for the n known objects (invisible ones take no part in the competition):
+
+- contrast units (eq. 3): V^C_colour = F(|colour - colour_context| + kappa * skin), the skin term
+  kappa (``skin_contrast``) being how skin preference enters at colour contrast (5.1.3);
+  V^C_motion = F(|motion - motion_context|);
+- top-down unit (eq. 5): V^T = 1 for the object the caretaker's gaze ray points at: the visible
+  object whose direction from the ray's origin makes the smallest angle with the ray, if that
+  angle is within ``gaze_cone``;
+- saliency (eqs. 4, 9): V^SA = F(w_T V^T + w^C . V^C - V^I), eq. 4 being eq. 9 with V^I = 0;
+- output (eq. 6): V^SA-O = 1 for the most salient visible object;
+- inhibitory units (eqs. 7, 8): V^I(t) = F_mem(V^SA H(t - t0) + tau V^I(t - 1)).
+
+t0 = f(V^SA): each unit accumulates the time it holds the focus (its dwell, which leaks by
+tau_ii per tick while it is out of the focus); its inhibitory unit is triggered (t = t0) when the
+dwell reaches hold_time * V^SA [s], and the dwell restarts. So the larger the saliency, the longer
+the unit stays in the focus, but the higher its inhibition (V^SA is the impulse of eq. 7); a unit
+that keeps the focus after firing fires again, and inhibition accumulates until the focus moves.
+Accumulating the dwell (rather than timing from the last win) lets two units of nearly equal
+saliency that trade the focus on noise both reach their t0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..configbase import validate
+from .config import AttentionConfig
+from .units import COLOUR, MOTION, F, F_mem
+from .weights import SaliencyWeights
+
+if TYPE_CHECKING:
+    from ..vision.frame import FeatureFrame
+
+NO_FOCUS = -1
+
+
+def contrast_units(frame: FeatureFrame, skin_contrast: float) -> np.ndarray:
+    """(n, 2) V^C of eq. 3: columns colour contrast (with the skin term) and motion contrast."""
+    d_colour = np.linalg.norm(frame.units[:, COLOUR] - frame.colour_context, axis=1)
+    d_motion = np.linalg.norm(frame.units[:, MOTION] - frame.motion_context, axis=1)
+    skin = np.asarray(frame.skin, dtype=float) * skin_contrast
+    return np.stack([F(d_colour + skin), F(d_motion)], axis=1)
+
+
+def gaze_target(frame: FeatureFrame, cone_deg: float) -> int:
+    """Index of the object the caretaker's gaze ray points at (eq. 5), or NO_FOCUS."""
+    o, d = np.asarray(frame.gaze_origin, float), np.asarray(frame.gaze_direction, float)
+    if not (np.all(np.isfinite(o)) and np.all(np.isfinite(d))) or not np.any(d):
+        return NO_FOCUS
+    vis = np.asarray(frame.visible, bool) & np.all(np.isfinite(frame.positions), axis=1)
+    if not vis.any():
+        return NO_FOCUS
+    rel = frame.positions[vis] - o
+    norm = np.linalg.norm(rel, axis=1) * np.linalg.norm(d)
+    cos = np.divide(rel @ d, norm, out=np.full(len(rel), -1.0), where=norm > 0)
+    best = int(np.argmax(cos))
+    if cos[best] < np.cos(np.radians(cone_deg)):
+        return NO_FOCUS
+    return int(np.flatnonzero(vis)[best])
+
+
+@dataclass(frozen=True)
+class AttentionState:
+    """The attentional units after one tick (all (n,) but ``focus``)."""
+
+    t: float
+    V_C: np.ndarray  # (n, 2) contrast units, eq. 3
+    V_T: np.ndarray  # top-down unit, eq. 5
+    V_SA: np.ndarray  # saliency after inhibition, eq. 9 (0 for invisible objects)
+    V_SA_O: np.ndarray  # winner-take-all output, eq. 6
+    V_I: np.ndarray  # inhibitory units, eq. 7
+    focus: int  # index of the focused object, or NO_FOCUS
+
+
+class Attention:
+    """Saliency map with inhibition of return over a fixed set of n objects."""
+
+    def __init__(self, cfg: AttentionConfig, weights: SaliencyWeights, n_objects: int):
+        validate(cfg, prefix="model.attention.")
+        self.cfg = cfg
+        self.w = weights
+        self.V_I = np.zeros(n_objects)
+        self.focus = NO_FOCUS
+        self.dwell = np.zeros(n_objects)  # [s] time each unit has held the focus (for t0, eq. 8)
+        self._t_prev = np.nan  # [s]
+
+    def argument(self, V_C: np.ndarray, V_T: np.ndarray) -> np.ndarray:
+        """The weighted sum of eq. 4 (before the sigmoid and without inhibition)."""
+        return self.w.w_T * V_T + V_C @ np.array([self.w.w_colour, self.w.w_motion])
+
+    def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None) -> AttentionState:
+        """Advance one tick. ``top_down`` (n,) adds further V^T cues (the call-back of 5.4.1)."""
+        V_C = contrast_units(frame, self.cfg.skin_contrast)
+        V_T = np.zeros(len(frame.object_ids))
+        g = gaze_target(frame, self.cfg.gaze_cone)
+        if g != NO_FOCUS:
+            V_T[g] = 1.0
+        if top_down is not None:
+            V_T = np.maximum(V_T, top_down)
+        visible = np.asarray(frame.visible, bool)
+        V_SA = np.where(visible, F(self.argument(V_C, V_T) - self.V_I), 0.0)  # eq. 9
+        V_SA_O = np.zeros(len(frame.object_ids))
+        dt = frame.t - self._t_prev if np.isfinite(self._t_prev) else 0.0  # [s]
+        self._t_prev = frame.t
+        self.dwell *= self.cfg.tau_inhibition
+        impulse = np.zeros(len(frame.object_ids))
+        self.focus = NO_FOCUS
+        if visible.any():
+            winner = int(np.argmax(V_SA))  # eq. 6
+            V_SA_O[winner] = 1.0
+            self.focus = winner
+            self.dwell[winner] = self.dwell[winner] / self.cfg.tau_inhibition + dt if self.cfg.tau_inhibition > 0 else dt
+            if self.dwell[winner] >= self.cfg.hold_time * V_SA[winner]:  # t = t0: H(t - t0) = 1, eq. 8
+                impulse[winner] = V_SA[winner]
+                self.dwell[winner] = 0.0
+        self.V_I = F_mem(impulse + self.cfg.tau_inhibition * self.V_I)  # eq. 7
+        return AttentionState(frame.t, V_C, V_T, V_SA, V_SA_O, self.V_I.copy(), self.focus)
+

@@ -1,0 +1,36 @@
+"""Transfer functions of the model's units, shared by every layer.
+
+``F`` is the logistic sigmoid of eq. 3, used by every unit that reads the world (contrast,
+saliency, feature, object-recognition units). Units with a memory term ``tau * V(t - 1)``
+(inhibitory units, eq. 7, and cell assemblies, eq. 14) use the bipolar sigmoid ``F_mem``
+(``2 F(2x) - 1 = tanh x``): it is zero at rest, so an unstimulated unit decays towards 0 at the
+rate tau. With the logistic F the memory could never fall below F(0) = 1/2 and, as its slope is
+at most 1/4, it would forget within two or three ticks whatever tau is, so inhibition of return
+could not outlast the focus and CA activities could not encode the lag between events (5.4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Layout of FeatureFrame.units (seriate.vision.frame.FEATURES), repeated here so that the model
+# needs nothing from the vision package at import time; tests check that the two agree.
+FEATURES = ("colour", "location", "motion", "size", "shape", "rotation")
+COLOUR, LOCATION, MOTION, SIZE, SHAPE, ROTATION = range(6)
+
+
+def F(x: np.ndarray | float) -> np.ndarray:
+    """Logistic sigmoid 1 / (1 + e^-x) (eq. 3), computed without overflow."""
+    x = np.asarray(x, dtype=float)
+    return 0.5 * (1.0 + np.tanh(0.5 * x))
+
+
+def F_mem(x: np.ndarray | float) -> np.ndarray:
+    """Bipolar sigmoid 2 F(2x) - 1 = tanh x of the memory units (eqs. 7 and 14)."""
+    return np.tanh(np.asarray(x, dtype=float))
+
+
+def H_threshold(x: np.ndarray, y: float) -> np.ndarray:
+    """The Heaviside of eq. 15: x where x > y, else 0."""
+    x = np.asarray(x, dtype=float)
+    return np.where(x > y, x, 0.0)

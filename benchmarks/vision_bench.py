@@ -3,11 +3,12 @@
 The world's scene (5 cups, seed 0) with the child's arms forward, so that the 5 cups and the
 4 hands are all in view; both eyes render at 128 x 96 (configurable). "render" is what every
 camera pays anyway (pose, clearance check, p.getCameraImage of both eyes); "render + extract"
-is one full FeatureFrame (render, then measure_eyes, units, contexts, skin, gaze). The two are
-timed in alternating blocks in the same run and the medians of the per-frame times compared.
+is one full FeatureFrame (render, then the feature extraction, units, contexts, skin, gaze) of
+the same frames: every frame is timed after rendering and after extraction, and the ratio is
+the median over frames of (render + extract) / render.
 Target: extraction adds at most 15 % to the rendering time (ratio <= 1.15).
 
-    python benchmarks/vision_bench.py [--frames 40] [--rounds 6] [--width 128 --height 96]
+    python benchmarks/vision_bench.py [--frames 60] [--rounds 5] [--width 128 --height 96]
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import json
 import statistics
 import time
 
+import numpy as np
 import pybullet as p
 
 from seriate.robots import ARM_JOINTS
@@ -31,8 +33,8 @@ CHILD_ARMS_FORWARD = (-0.8, -0.6)  # [rad] shoulder pitch, elbow: the child's ha
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=40, help="frames per timed block")
-    ap.add_argument("--rounds", type=int, default=6, help="alternating blocks per mode")
+    ap.add_argument("--frames", type=int, default=60, help="frames per round")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds")
     ap.add_argument("--width", type=int, default=128)
     ap.add_argument("--height", type=int, default=96)
     args = ap.parse_args()
@@ -48,21 +50,22 @@ def main() -> int:
     frame = cam.capture(0.0)
     in_view = int(frame.visible.sum())
 
-    def block(fn) -> list[float]:
-        out = []
-        for k in range(args.frames):
-            t0 = time.perf_counter()
-            fn(k)
-            out.append(time.perf_counter() - t0)
-        return out
-
-    render, full, extract = [], [], []
-    for _ in range(args.rounds):
-        render += block(lambda k: cam.render())
-        full += block(lambda k: cam.capture(k / cfg.fps))
+    # Per frame: render both eyes, then extract the features from those very images (cold
+    # caches, as in use); the ratio is the median over frames of (render + extract) / render,
+    # so that the load of a shared machine affects both sides of every sample alike.
+    render, full, ratios = [], [], []
+    for k in range(args.frames * args.rounds):
+        t0 = time.perf_counter()
         images = cam.render()
-        extract += block(lambda k: cam.extract(images))
-    r, f, e = (statistics.median(x) for x in (render, full, extract))
+        t1 = time.perf_counter()
+        cam.frame(k / cfg.fps, cam.extract(images))
+        t2 = time.perf_counter()
+        render.append(t1 - t0)
+        full.append(t2 - t0)
+        ratios.append((t2 - t0) / (t1 - t0))
+    r, f = statistics.median(render), statistics.median(full)
+    e = statistics.median(np.subtract(full, render))
+    ratio = statistics.median(ratios)
     scene.close()
 
     print(f"vision_bench: {args.width}x{args.height}, {len(cam.cameras)} eyes, {in_view} of {frame.n} objects in view "
@@ -70,8 +73,7 @@ def main() -> int:
     print(f"{'mode':<22}{'ms/frame':>10}{'frames/s':>10}")
     print(f"{'render':<22}{r * 1e3:>10.3f}{1 / r:>10.1f}")
     print(f"{'render + extract':<22}{f * 1e3:>10.3f}{1 / f:>10.1f}")
-    print(f"{'extract alone':<22}{e * 1e3:>10.3f}{1 / e:>10.1f}")
-    ratio = f / r
+    print(f"{'extract':<22}{e * 1e3:>10.3f}{1 / e:>10.1f}")
     print(f"ratio (render + extract) / render = {ratio:.3f} (target <= {TARGET})")
     print(json.dumps({
         "width": args.width, "height": args.height, "eyes": len(cam.cameras), "objects_in_view": in_view,

@@ -7,7 +7,7 @@ import pybullet as p
 
 from .camera import EyeCamera, EyeImage
 from .config import CameraConfig
-from .features import EyeMeasurement, Rays, SegLut, measure_eyes
+from .features import EyeMeasurement, FeatureExtractor, Rays, SegLut
 from .source import FrameSource, Measurement
 from .watch import Watch
 
@@ -36,6 +36,9 @@ class CameraSource(FrameSource):
         self.rays = Rays.make(cfg.width, cfg.height, cfg.fov)
         self.radius = np.array([o.radius for o in watch.objects], dtype=float)
         self.container = np.array([o.kind == "cup" for o in watch.objects], dtype=bool)
+        self.extractor = FeatureExtractor(
+            self.lut, self.rays, cfg.near, cfg.far, self.radius, self.container, cfg.min_pixels, len(self.cameras)
+        )
         self.last_images: list[EyeImage] = []
         self.last_measurement: EyeMeasurement | None = None  # of the last frame, all labels
 
@@ -47,9 +50,7 @@ class CameraSource(FrameSource):
     def extract(self, images: list[EyeImage]) -> Measurement:
         """Feature extraction from rendered images (pure numpy)."""
         cfg = self.cfg
-        f = measure_eyes(
-            images, self.lut, self.rays, cfg.near, cfg.far, self.radius, self.container, cfg.min_pixels
-        )
+        f = self.extractor.measure(images)
         self.last_measurement = f
         n = len(self.object_ids)
         head_px = int(f.eye_count[:, self.head_label].max())

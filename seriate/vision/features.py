@@ -1,6 +1,6 @@
 """Feature channels from one eye's image: pure numpy, vectorised over the segmentation labels.
 
-``measure_eyes`` turns the eyes' colour images, depth buffer and segmentation mask into per-object
+``FeatureExtractor.measure`` turns the eyes' colour images, depth buffer and segmentation mask into per-object
 measurements (colour, 3D centre, extents, taper, silhouette moments, contact points of eq. 2),
 combining the eyes that see each object; ``encode_units`` maps a measurement to the external units of
 eq. 1 (six features x three components in [0, 1]); ``is_skin`` is the skin classifier. The
@@ -17,11 +17,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 N_CONTACTS = 6  # eq. 2: N = 6 contact points on the object's outline
 _CONTACT_ANGLES = np.deg2rad(np.arange(N_CONTACTS) * 60.0)  # image directions, y up [rad]
 _CONTACT_DIRS = np.stack([np.cos(_CONTACT_ANGLES), np.sin(_CONTACT_ANGLES)], axis=1)  # (6, 2)
+_PREV, _NEXT = [5, 0, 1, 2, 3, 4], [1, 2, 3, 4, 5, 0]  # neighbouring contact directions
 _CONTACT_MARGIN = 1.5  # [px] beyond the outline's support line: always outside the silhouette
 Z_UP = np.array([0.0, 0.0, 1.0])
 
@@ -62,8 +65,7 @@ class Rays:
     ay: np.ndarray  # (H*W,)
     col: np.ndarray  # (H*W,) pixel column
     yup: np.ndarray  # (H*W,) minus the pixel row (image y axis up)
-    dirs: np.ndarray  # (H*W, 3) (1, ax, ay): camera-frame ray over depth
-    pix2: np.ndarray  # (H*W, 2) (col, yup)
+    table: np.ndarray  # (H*W, 5) (1, ax, ay, col, yup): camera-frame ray over depth, pixel
 
     @classmethod
     def make(cls, width: int, height: int, fov_deg: float) -> "Rays":
@@ -76,8 +78,7 @@ class Rays:
         ay = (1.0 - 2.0 * (rows + 1.0) / height) * ty
         ax, ay = ax.ravel(), ay.ravel()
         col, yup = cols.ravel().astype(float), -rows.ravel().astype(float)
-        dirs = np.column_stack([np.ones_like(ax), ax, ay])
-        return cls(width, height, ax, ay, col, yup, dirs, np.column_stack([col, yup]))
+        return cls(width, height, ax, ay, col, yup, np.column_stack([np.ones_like(ax), ax, ay, col, yup]))
 
 
 def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
@@ -103,25 +104,6 @@ class EyeMeasurement:
     visible: np.ndarray  # (L,) bool: enough pixels and not embedded, in at least one eye
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of (..., 3) arrays (np.cross is slow on small arrays)."""
-    return np.stack(
-        [a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-         a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-         a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]],
-        axis=-1,
-    )
-
-
-def _horizontal_axes(forward: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal viewing direction d and lateral direction l = z x d of a camera."""
-    d = forward - forward[2] * Z_UP
-    if np.linalg.norm(d) < 1e-3:  # looking straight down or up: use the image's up direction
-        d = up - up[2] * Z_UP
-    d = d / np.linalg.norm(d)
-    return d, _cross(Z_UP, d)
-
-
 def silhouette_shape(area, mu20, mu11, mu02, h) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Orientation, elongation and compactness of silhouettes from their second central moments
     (mu20, mu11, mu02 [px^2], image y up) and support values h (L, 6) [px] along the contact
@@ -134,163 +116,178 @@ def silhouette_shape(area, mu20, mu11, mu02, h) -> tuple[np.ndarray, np.ndarray,
     a = mu20 - mu02
     b = 2.0 * mu11
     rad = np.sqrt(a * a + b * b)
-    den = mu20 + mu02 + rad  # 2 lambda1
-    inv = np.where(den > 0, 1.0 / np.where(den > 0, den, 1.0), 0.0)
-    orient = np.stack([2.0 * a * inv, 2.0 * b * inv], axis=-1)
-    elongation = 2.0 * rad * inv
-    edge = (np.roll(h, 1, axis=1) + np.roll(h, -1, axis=1) - h) * (2.0 / np.sqrt(3.0))  # hexagon sides
+    inv = 2.0 / (mu20 + mu02 + rad + 1e-300)  # 1 / lambda1 (0 moments: orientation 0)
+    orient = np.stack([a * inv, b * inv], axis=-1)
+    elongation = np.minimum(rad * inv, 1.0)
+    edge = (h[:, _PREV] + h[:, _NEXT] - h) * (2.0 / np.sqrt(3.0))  # hexagon sides
     hexagon = 0.5 * (h * np.maximum(edge, 0.0)).sum(axis=1)
-    compact = np.where(hexagon > 0, area / np.where(hexagon > 0, hexagon, 1.0), 0.0)
-    return orient, np.clip(elongation, 0.0, 1.0), np.clip(compact, 0.0, 1.0)
+    compact = np.minimum(area / (hexagon + 1e-300), 1.0)
+    return orient, elongation, compact
 
 
-def measure_eyes(
-    images: list,
-    lut: SegLut,
-    rays: Rays,
-    near: float,
-    far: float,
-    radius: np.ndarray,
-    container: np.ndarray,
-    min_pixels: int,
-) -> EyeMeasurement:
-    """Measure every label in the eyes' images, in one pass over all eyes' pixels.
+class FeatureExtractor:
+    """Measures every label in the eyes' images, in one pass over all eyes' pixels.
 
-    ``images``: objects with rgb (H, W, 4) uint8, depth (H, W), seg (H, W), eye, forward, up
-    (``camera.EyeImage``). ``radius`` (n,) [m], NaN = estimate from the image; ``container``
-    (n,) bool: objects others can be embedded in (cups). Per eye a label is seen when it has at
-    least ``min_pixels`` pixels and is not embedded; the estimates of the eyes that see it are
-    combined (pixel-weighted).
+    Built once per camera set (the per-call constants are precomputed); ``measure(images)``
+    takes the eyes' ``camera.EyeImage`` (rgb (H, W, 4) uint8, depth, seg, eye, forward, up).
+    ``radius`` (n,) [m], NaN = estimate from the image; ``container`` (n,) bool: objects others
+    can be embedded in (cups). Per eye a label is seen when it has at least ``min_pixels``
+    pixels and is not embedded; the estimates of the eyes that see it are combined
+    (pixel-weighted).
     """
-    E, L = len(images), lut.n_measured  # per-pixel measurements for labels < L only
-    other = lut.n_labels
-    W, H = rays.width, rays.height
-    P = W * H
-    EL = E * L
-    seg = np.concatenate([im.seg.reshape(-1) for im in images]) if E > 1 else images[0].seg.reshape(-1)
-    lab_all = lut(seg)  # (E*P,) labels of each eye's pixels
-    idx = np.flatnonzero(lab_all < L)
-    e = idx // P if E > 1 else np.zeros(idx.size, dtype=np.intp)
-    g = lab_all[idx] + (e * L).astype(np.int16)  # label per (eye, object), int16: radix sort
-    order = np.argsort(g, kind="stable")
-    idx, e, g = idx[order], e[order], g[order].astype(np.intp)
-    pix = idx - e * P
-    count = np.bincount(g, minlength=EL)
-    present = np.flatnonzero(count)
-    starts = (np.cumsum(count) - count)[present]
 
-    eyes = np.array([im.eye for im in images], dtype=float)
-    fw = np.array([im.forward for im in images], dtype=float)
-    up = np.array([im.up for im in images], dtype=float)
-    rt = _cross(fw, up)
-    origin = eyes.mean(axis=0)
-    d_h, l_h = _horizontal_axes(fw.mean(axis=0), up.mean(axis=0))
-    depth = np.concatenate([im.depth.reshape(-1) for im in images]) if E > 1 else images[0].depth.reshape(-1)
-    rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
-    z = linear_depth(depth[idx].astype(float), near, far)
-    cam = rays.dirs[pix] * z[:, None]  # (depth, right, up) in the camera frame [m]
-    m = idx.size
-    ext = np.empty((m, 9))
-    rel = ext[:, 0:3]  # p - origin [m]; pixels are sorted eye by eye
-    bounds = np.searchsorted(g, np.arange(E + 1) * L)
-    for k in range(E):  # (at most two eyes)
-        a, b = bounds[k], bounds[k + 1]
-        np.matmul(cam[a:b], np.stack([fw[k], rt[k], up[k]]), out=rel[a:b])
-        rel[a:b] += eyes[k] - origin
-    np.matmul(rel, np.column_stack([d_h, l_h]), out=ext[:, 3:5])
-    cy = rays.pix2[pix]
-    ext[:, 5:8] = cy @ _CONTACT_DIRS[:3].T
-    ext[:, 8] = z  # depth along the optical axis [m]
-    sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
-    sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
-    sm[:, 3:5] = cy
-    np.multiply(cy, cy[:, 0:1], out=sm[:, 5:7])  # col^2, col yup
-    np.multiply(cy[:, 1], cy[:, 1], out=sm[:, 7])  # yup^2
-    hi = np.zeros((EL, 9))
-    lo = np.zeros((EL, 9))
-    sums = np.zeros((EL, 8))
-    if present.size:
-        hi[present] = np.maximum.reduceat(ext, starts, axis=0)
-        lo[present] = np.minimum.reduceat(ext, starts, axis=0)
-        sums[present] = np.add.reduceat(sm, starts, axis=0)
-    mean = sums / np.maximum(count, 1)[:, None]
+    def __init__(self, lut: SegLut, rays: Rays, near: float, far: float, radius: np.ndarray,
+                 container: np.ndarray, min_pixels: int, n_eyes: int):
+        self.lut, self.rays, self.near, self.far, self.min_pixels = lut, rays, near, far, min_pixels
+        E, L = n_eyes, lut.n_measured  # per-pixel measurements for labels < L only
+        self.E, self.L, self.other = E, L, lut.n_labels
+        self.P = rays.width * rays.height
+        r = np.full(L, np.nan)
+        r[: radius.size] = radius
+        self.r = np.tile(r, E)
+        self.r_known = np.isfinite(self.r)
+        self.cont = np.zeros(self.other + 1, dtype=bool)
+        self.cont[: container.size] = container
+        self.own = np.tile(np.arange(L), E)[:, None]
+        self.eye_px = np.repeat(np.arange(E), L)[:, None] * self.P  # first pixel of each eye's image
+        self.g_offset = np.repeat(np.arange(E, dtype=np.int16) * L, self.P)  # per pixel: eye * L
 
-    # Location: centre from the near side of the visible surface plus the radius (docs/vision.md).
-    r = np.full(L, np.nan)
-    r[: radius.size] = radius
-    r = np.tile(r, E)
-    r = np.where(np.isfinite(r), r, 0.5 * (hi[:, 3] - lo[:, 3]))  # unknown: half the depth extent
-    t_c = 0.5 * (lo[:, 4] + hi[:, 4])
-    z_c = 0.5 * (lo[:, 2] + hi[:, 2])
-    centre = origin + (lo[:, 3] + r)[:, None] * d_h + t_c[:, None] * l_h  # d_h, l_h horizontal
-    centre[:, 2] = origin[2] + z_c
+    @staticmethod
+    def _poses(images):
+        """Origin (mean eye) [m], horizontal axes d, l and per eye the (3, 5) map from a
+        camera-frame point to (p - origin, s, t) with its offset (plain floats: 3-vectors)."""
+        E = len(images)
+        eyes = [im.eye.tolist() for im in images]
+        origin = [sum(e[i] for e in eyes) / E for i in range(3)]
+        fx, fy = sum(im.forward[0] for im in images), sum(im.forward[1] for im in images)
+        if math.hypot(fx, fy) < 1e-3 * E:  # looking straight down or up: the image's up direction
+            fx, fy = sum(im.up[0] for im in images), sum(im.up[1] for im in images)
+        nrm = math.hypot(fx, fy)
+        d = (fx / nrm, fy / nrm, 0.0)
+        lh = (-d[1], d[0], 0.0)  # z x d
+        maps, offs = [], []
+        for im, e in zip(images, eyes):
+            f, u = im.forward.tolist(), im.up.tolist()
+            rt = [f[1] * u[2] - f[2] * u[1], f[2] * u[0] - f[0] * u[2], f[0] * u[1] - f[1] * u[0]]
+            rows = [f, rt, u]  # camera depth, right, up axes in the world
+            maps.append([r + [r[0] * d[0] + r[1] * d[1], r[0] * lh[0] + r[1] * lh[1]] for r in rows])
+            o = [e[i] - origin[i] for i in range(3)]
+            offs.append(o + [o[0] * d[0] + o[1] * d[1], o[0] * lh[0] + o[1] * lh[1]])
+        return np.array(origin), np.array(d), np.array(lh), np.array(maps), np.array(offs)
 
-    # Taper: lateral extent of the top half against the bottom half (second pass).
-    key = 2 * g + (rel[:, 2] > z_c[g])
-    t_hi = np.full(2 * EL, -np.inf)
-    t_lo = np.full(2 * EL, np.inf)
-    np.maximum.at(t_hi, key, ext[:, 4])
-    np.minimum.at(t_lo, key, ext[:, 4])
-    wid = np.maximum(t_hi - t_lo, 0.0).reshape(EL, 2)  # empty halves: -inf -> 0
-    den = wid[:, 0] + wid[:, 1]
-    taper = np.where(den > 0, (wid[:, 1] - wid[:, 0]) / np.where(den > 0, den, 1.0), 0.0)
+    def measure(self, images) -> EyeMeasurement:
+        E, L, other, P = self.E, self.L, self.other, self.P
+        EL = E * L
+        W, H = self.rays.width, self.rays.height
+        seg = np.concatenate([im.seg.reshape(-1) for im in images]) if E > 1 else images[0].seg.reshape(-1)
+        lab_all = self.lut(seg)  # (E*P,) labels of each eye's pixels
+        idx = np.flatnonzero(lab_all < L)
+        g = lab_all[idx] + self.g_offset[idx]  # label per (eye, object), int16: radix sort
+        order = np.argsort(g, kind="stable")
+        idx, g = idx[order], g[order].astype(np.intp)
+        pix = idx % P if E > 1 else idx
+        count = np.bincount(g, minlength=EL)
+        cum = np.cumsum(count)
+        present = np.flatnonzero(count)
+        starts = (cum - count)[present]
 
-    # Contact points (eq. 2): just outside the silhouette's support line in 6 directions.
-    c2 = mean[:, 3:5]  # (EL, 2) centroid (col, yup)
-    support = np.concatenate([hi[:, 5:8], -lo[:, 5:8]], axis=1)  # (EL, 6)
-    along = support + _CONTACT_MARGIN - c2 @ _CONTACT_DIRS.T
-    pc = np.rint(c2[:, 0:1] + along * _CONTACT_DIRS[:, 0]).astype(np.intp)
-    pr = np.rint(-(c2[:, 1:2] + along * _CONTACT_DIRS[:, 1])).astype(np.intp)
-    inside = (pc >= 0) & (pc < W) & (pr >= 0) & (pr < H) & (count > 0)[:, None]
-    eye_of = np.repeat(np.arange(E), L)[:, None]
-    flat = np.where(inside, eye_of * P + pr * W + pc, 0)
-    contact_label = np.where(inside, lab_all[flat], -1)
-    n_in = inside.sum(axis=1)
-    csum = (rgb[flat, :3] * inside[..., None]).sum(axis=1)
-    obj_colour = mean[:, 0:3] * (1.0 / 255.0)
-    contact_colour = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], obj_colour)
+        origin, d_h, l_h, m5, off5 = self._poses(images)
+        depth = np.concatenate([im.depth.reshape(-1) for im in images]) if E > 1 else images[0].depth.reshape(-1)
+        rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
+        z = linear_depth(depth[idx].astype(float), self.near, self.far)
+        px = self.rays.table[pix]  # (1, ax, ay, col, yup) per pixel
+        cam = px[:, 0:3] * z[:, None]  # (depth, right, up) in the camera frame [m]
+        m = idx.size
+        ext = np.empty((m, 9))  # p - origin (3), s, t, contact projections (3), depth
+        bounds = [0] + [int(cum[(k + 1) * L - 1]) for k in range(E)]  # pixels are sorted eye by eye
+        for k in range(E):  # (at most two eyes)
+            a, b = bounds[k], bounds[k + 1]
+            tmp = cam[a:b] @ m5[k]
+            tmp += off5[k]
+            ext[a:b, 0:5] = tmp
+        cy = px[:, 3:5]
+        np.matmul(cy, _CONTACT_DIRS[:3].T, out=ext[:, 5:8])
+        ext[:, 8] = z
+        sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
+        sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
+        sm[:, 3:5] = cy
+        np.multiply(cy, cy[:, 0:1], out=sm[:, 5:7])  # col^2, col yup
+        np.multiply(cy[:, 1], cy[:, 1], out=sm[:, 7])  # yup^2
+        hi = np.zeros((EL, 9))
+        lo = np.zeros((EL, 9))
+        mean = np.zeros((EL, 8))
+        if present.size:
+            hi[present] = np.maximum.reduceat(ext, starts, axis=0)
+            lo[present] = np.minimum.reduceat(ext, starts, axis=0)
+            mean[present] = np.add.reduceat(sm, starts, axis=0) / count[present, None]
 
-    # Per eye visibility (eq. 1): enough pixels and not embedded. Embedded: at least 3 contact
-    # points on containers (cups) other than itself, none on the scene ("other": table,
-    # background), and a container nearer to the eye there than the object's nearest pixel (its
-    # front wall is in front: a cup merely standing before a larger one is not embedded).
-    cont = np.zeros(other + 1, dtype=bool)
-    cont[: container.size] = container
-    own = np.tile(np.arange(L), E)[:, None]
-    on_cont = inside & cont[np.where(inside, contact_label, other)] & (contact_label != own)
-    on_scene = inside & (contact_label == other)
-    c_depth = linear_depth(depth[flat].astype(float), near, far)
-    nearer = on_cont & (c_depth < lo[:, 8:9])
-    embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
-    seen = ((count >= min_pixels) & ~embedded).reshape(E, L)
+        # Location: centre from the near side of the visible surface plus the radius (docs/vision.md).
+        r = np.where(self.r_known, self.r, 0.5 * (hi[:, 3] - lo[:, 3]))  # unknown: half depth extent
+        t_c = 0.5 * (lo[:, 4] + hi[:, 4])
+        z_c = 0.5 * (lo[:, 2] + hi[:, 2])
+        out = np.empty((EL, 17))  # the per-eye estimates the eyes' fusion averages
+        out[:, 0:3] = mean[:, 0:3] * (1.0 / 255.0)  # colour
+        out[:, 3:6] = origin + (lo[:, 3] + r)[:, None] * d_h + t_c[:, None] * l_h  # centre (d, l horizontal)
+        out[:, 5] = origin[2] + z_c
+        out[:, 6:9] = hi[:, :3] - lo[:, :3]  # world-axis extents
 
-    # Fuse the eyes that see each label, weighted by their pixel counts.
-    wts = np.where(seen, count.reshape(E, L), 0).astype(float)
-    tot = wts.sum(axis=0)
-    wn = (wts / np.where(tot > 0, tot, 1.0))[..., None]  # (E, L, 1)
+        # Taper: lateral extent of the top half against the bottom half (second pass).
+        key = 2 * g + (ext[:, 2] > z_c[g])
+        t_hi = np.full(2 * EL, -np.inf)
+        t_lo = np.full(2 * EL, np.inf)
+        np.maximum.at(t_hi, key, ext[:, 4])
+        np.minimum.at(t_lo, key, ext[:, 4])
+        wid = np.maximum(t_hi - t_lo, 0.0).reshape(EL, 2)  # empty halves: -inf -> 0
+        den = wid[:, 0] + wid[:, 1]
+        out[:, 9] = np.where(den > 0, (wid[:, 1] - wid[:, 0]) / np.where(den > 0, den, 1.0), 0.0)
 
-    def avg(x: np.ndarray) -> np.ndarray:
-        return (x.reshape(E, L, -1) * wn).sum(axis=0)
+        # Silhouette moments (a pixel's own variance: 1/12 px^2 per axis) and contact points
+        # (eq. 2): just outside the silhouette's support line in 6 directions.
+        c2 = mean[:, 3:5]  # (EL, 2) centroid (col, yup)
+        rel_support = np.concatenate([hi[:, 5:8], -lo[:, 5:8]], axis=1) - c2 @ _CONTACT_DIRS.T  # (EL, 6)
+        mu20 = mean[:, 5] - c2[:, 0] ** 2 + 1.0 / 12.0
+        mu11 = mean[:, 6] - c2[:, 0] * c2[:, 1]
+        mu02 = mean[:, 7] - c2[:, 1] ** 2 + 1.0 / 12.0
+        out[:, 10:12], out[:, 12], out[:, 13] = silhouette_shape(count, mu20, mu11, mu02, rel_support + 0.5)
+        along = rel_support + _CONTACT_MARGIN
+        pc = np.rint(c2[:, 0:1] + along * _CONTACT_DIRS[:, 0]).astype(np.intp)
+        pr = np.rint(-(c2[:, 1:2] + along * _CONTACT_DIRS[:, 1])).astype(np.intp)
+        inside = (pc >= 0) & (pc < W) & (pr >= 0) & (pr < H) & (count > 0)[:, None]
+        flat = np.where(inside, self.eye_px + pr * W + pc, 0)
+        contact_label = np.where(inside, lab_all[flat], -1)
+        n_in = inside.sum(axis=1)
+        csum = (rgb[flat, :3] * inside[..., None]).sum(axis=1)
+        out[:, 14:17] = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], out[:, 0:3])
 
-    # Silhouette moments per eye (a pixel's own variance: 1/12 px^2 per axis).
-    mu20 = mean[:, 5] - c2[:, 0] ** 2 + 1.0 / 12.0
-    mu11 = mean[:, 6] - c2[:, 0] * c2[:, 1]
-    mu02 = mean[:, 7] - c2[:, 1] ** 2 + 1.0 / 12.0
-    orient, elongation, compact = silhouette_shape(count, mu20, mu11, mu02, support + 0.5 - c2 @ _CONTACT_DIRS.T)
-    return EyeMeasurement(
-        count=tot.astype(int),
-        colour=avg(obj_colour),
-        centre=avg(centre),
-        extent=avg(hi[:, :3] - lo[:, :3]),
-        orient=avg(orient),
-        elongation=avg(elongation)[:, 0],
-        compactness=avg(compact)[:, 0],
-        taper=avg(taper)[:, 0],
-        contact_colour=avg(contact_colour),
-        contact_label=contact_label.reshape(E, L, N_CONTACTS),
-        eye_count=count.reshape(E, L),
-        visible=tot > 0,
-    )
+        # Per eye visibility (eq. 1): enough pixels and not embedded. Embedded: at least 3 contact
+        # points on containers (cups) other than itself, none on the scene ("other": table,
+        # background), and a container nearer to the eye there than the object's nearest pixel (its
+        # front wall is in front: a cup merely standing before a larger one is not embedded).
+        on_cont = inside & self.cont[np.where(inside, contact_label, other)] & (contact_label != self.own)
+        on_scene = inside & (contact_label == other)
+        nearer = on_cont & (linear_depth(depth[flat].astype(float), self.near, self.far) < lo[:, 8:9])
+        embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
+        seen = (count >= self.min_pixels) & ~embedded
+
+        # Fuse the eyes that see each label, weighted by their pixel counts.
+        wts = np.where(seen, count, 0).astype(float).reshape(E, L)
+        tot = wts.sum(axis=0)
+        wn = wts / np.where(tot > 0, tot, 1.0)
+        fused = (out.reshape(E, L, -1) * wn[..., None]).sum(axis=0) if E > 1 else out * wn[0, :, None]
+        return EyeMeasurement(
+            count=tot.astype(int),
+            colour=fused[:, 0:3],
+            centre=fused[:, 3:6],
+            extent=fused[:, 6:9],
+            taper=fused[:, 9],
+            orient=fused[:, 10:12],
+            elongation=fused[:, 12],
+            compactness=fused[:, 13],
+            contact_colour=fused[:, 14:17],
+            contact_label=contact_label.reshape(E, L, N_CONTACTS),
+            eye_count=count.reshape(E, L),
+            visible=tot > 0,
+        )
 
 
 def encode_units(

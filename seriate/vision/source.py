@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from .camera import check_frame_rate, pose_axes
+from .camera import check_frame_rate
 from .config import CameraConfig
 from .features import encode_units, is_skin
 from .frame import FeatureFrame
@@ -70,7 +70,10 @@ class FrameSource(ABC):
 
     def capture(self, t: float) -> FeatureFrame:
         """The frame for the simulator's current state at time ``t`` [s]."""
-        m = self.measure()
+        return self.frame(t, self.measure())
+
+    def frame(self, t: float, m: Measurement) -> FeatureFrame:
+        """The frame of measurement ``m`` taken at time ``t`` [s] (motion from the last frame)."""
         vis = m.visible
         if m.velocity is not None:
             vel = m.velocity
@@ -88,8 +91,9 @@ def assemble(src: FrameSource, t: float, m: Measurement, velocity: np.ndarray) -
     units = encode_units(
         m.colour, m.centre, velocity, m.extent, m.orient, m.elongation, m.compactness, m.taper, vis, cfg
     )  # eq. 1
-    motion = units[:, 2]
-    ctx = motion[vis].mean(axis=0) if vis.any() else np.zeros(3)  # eq. 2, all objects in view
+    n_vis = int(vis.sum())
+    on = vis[:, None].astype(float)
+    ctx = units[:, 2].sum(axis=0) / max(n_vis, 1)  # eq. 2: mean motion of all objects in view
     origin, direction = gaze_ray(src) if m.head_visible else (np.full(3, np.nan), np.full(3, np.nan))
     return FeatureFrame(
         t=float(t),
@@ -97,8 +101,8 @@ def assemble(src: FrameSource, t: float, m: Measurement, velocity: np.ndarray) -
         kinds=src.kinds,
         visible=vis.copy(),
         units=units,
-        colour_context=np.where(vis[:, None], np.clip(m.contact_colour, 0.0, 1.0), 0.0),
-        motion_context=np.where(vis[:, None], ctx[None, :], 0.0),
+        colour_context=np.clip(m.contact_colour, 0.0, 1.0) * on,
+        motion_context=ctx * on,
         skin=is_skin(m.colour, cfg) & vis,
         positions=np.where(vis[:, None], m.centre, np.nan),
         gaze_origin=origin,
@@ -120,7 +124,14 @@ def gaze_ray(src: FrameSource) -> tuple[np.ndarray, np.ndarray]:
     eyes = src.watch.caretaker_eyes
     if not eyes:
         return np.full(3, np.nan), np.full(3, np.nan)
-    poses = [pose_axes(*link_pose(src.client, e.body_id, e.link_index), e.name) for e in eyes]
-    origin = np.mean([q[0] for q in poses], axis=0)
-    d = np.sum([q[1] for q in poses], axis=0)
-    return origin, d / np.linalg.norm(d)
+    pos = np.zeros(3)
+    d = np.zeros(3)
+    for e in eyes:
+        st = p.getLinkState(e.body_id, e.link_index, computeForwardKinematics=1, physicsClientId=src.client)
+        x, y, z, w = st[5]
+        pos += st[4]
+        d += (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w))  # link +X axis
+    n = float(np.linalg.norm(d))
+    if not (np.isfinite(n) and n > 0 and np.all(np.isfinite(pos))):
+        return np.full(3, np.nan), np.full(3, np.nan)
+    return pos / len(eyes), d / n

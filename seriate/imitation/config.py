@@ -1,0 +1,66 @@
+"""Configuration of retrieval (paper, 5.4.1 and 7) and of the child's imitation (owner: imitation).
+
+These sections are not (yet) members of ``seriate.config.Config``; ``episode.run_episode`` takes
+them as arguments and reads ``cfg.retrieval`` / ``cfg.imitation`` when the top-level
+configuration has them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..configbase import param
+
+MODELS = ("forward", "callback", "mcs")
+
+
+@dataclass
+class RetrievalConfig:
+    """Eqs. 16, 17: activity during retrieval and satisfaction of precedence constraints."""
+
+    model: str = param("mcs", choices=MODELS, doc="retrieval model (section 7); mcs completes the task")
+    tau: float = param(0.9, lo=0.0, hi=1.0, hi_open=True, doc="memory decay tau_ii of a CA per retrieval tick, eq. 16")
+    theta_p: float = param(0.8, lo=0.0, hi=1.0, doc="precedence satisfaction threshold theta_p, eq. 17")
+    theta_w: float = param(
+        0.05, lo=0.0, hi=1.0,
+        doc="P_i = links with w_ji above theta_w (weights normalised by the strongest link of the structure)",
+    )
+    I: float = param(1.0, lo=0.0, lo_open=True, hi=1.0,
+                     doc="smallest share of the precedence constraints needed to pass the threshold, eq. 17")
+    theta_active: float = param(0.05, lo=0.0, hi=1.0, doc="a CA is active above this activity")
+    w_floor: float = param(
+        0.2, lo=0.0, hi=1.0,
+        doc="weight of a link that construction order implies but learning left below theta_w (normalised)",
+    )
+    goal_noise: float = param(
+        0.15, lo=0.0, hi=10.0,
+        doc="spread of the retrieval strength of stored target states (call-back model), per unit strength",
+    )
+    idle_ticks: int = param(30, lo=1, hi=10000, doc="retrieval ticks without an achievable goal before the child stops")
+    max_attempts: int = param(2, lo=1, hi=10, doc="attempts at one goal before it is given up")
+
+
+@dataclass
+class ImitationConfig:
+    """How the child acts: motion primitives of its own arm, timing, where its cups are."""
+
+    solver: str = param("qp", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
+    move_duration: float = param(0.8, lo=0.1, hi=10.0, unit="s", doc="duration of a reach or carry segment")
+    hand_duration: float = param(0.35, lo=0.05, hi=10.0, unit="s", doc="duration of a short segment")
+    segment_timeout: float = param(0.8, lo=0.0, hi=20.0, unit="s", doc="extra time a segment may take")
+    reach_tolerance: float = param(0.012, lo=0.001, hi=0.2, unit="m", doc="palm this close counts as there")
+    grasp_reach: float = param(
+        0.03, lo=0.0, hi=0.2, unit="m",
+        doc="a grasp closes only if the palm is within the cup's rim radius plus this of its rim centre (physics)",
+    )
+    approach_height: float = param(0.06, lo=0.0, hi=0.5, unit="m", doc="palm above the rim before descending")
+    grasp_height: float = param(0.008, lo=0.0, hi=0.1, unit="m", doc="palm above the perceived rim at grasp")
+    carry_clearance: float = param(0.05, lo=0.0, hi=0.5, unit="m", doc="carried cup above every rim")
+    release_clearance: float = param(0.004, lo=0.0, hi=0.1, unit="m", doc="carried cup above its seat at release")
+    release_settle: float = param(0.3, lo=0.0, hi=5.0, unit="s", doc="time let run after a release")
+    workspace_near: float = param(
+        0.12, lo=0.0, hi=1.0, unit="m", doc="near edge of the child's cups area, ahead of the table centre (+X)"
+    )
+    workspace_depth: float = param(0.26, lo=0.05, hi=1.0, unit="m", doc="extent of the child's cups area along X")
+    workspace_width: float = param(0.56, lo=0.05, hi=2.0, unit="m", doc="extent of the child's cups area along Y")
+    max_acts: int = param(12, lo=1, hi=100, doc="most combining acts the child attempts in one imitation")

@@ -1,0 +1,132 @@
+"""Retrieval (eqs. 16, 17) and the three models on a structure learned from a scripted stream,
+acting on a small symbolic world (the commands change it as the arm would)."""
+
+import numpy as np
+import pytest
+
+from seriate.analysis import classify_acts
+from seriate.errors import ConfigError
+from seriate.imitation.config import RetrievalConfig
+from seriate.model.observer import observe
+from seriate.model.retrieval import Percept, Retrieval, extract_goals, simulate
+from seriate.model.scripted import ScriptedDemonstration
+from seriate.world.state import WorldState
+
+_LEARNED = {}
+
+
+def learned(n, seed=1):
+    if (n, seed) not in _LEARNED:
+        _LEARNED[(n, seed)] = observe(ScriptedDemonstration(n, seed=seed), record=False)
+    return _LEARNED[(n, seed)]
+
+
+def cups(n):
+    return [f"cup{k}" for k in range(n)]
+
+
+class SymbolicWorld:
+    """Cups on a line; shape / grasp / carry change it as the child's arm would."""
+
+    def __init__(self, n, order=None):
+        order = order or list(range(n))
+        self.pos = {f"cup{k}": np.array([0.25, -0.2 + 0.1 * i, 0.75]) for i, k in enumerate(order)}
+        self.parent = {c: None for c in self.pos}
+        self.held = {"left": None, "right": None}
+        self.shaped = {"left": False, "right": False}
+        self.t = 0.0
+
+    def root(self, c):
+        while self.parent[c] is not None:
+            c = self.parent[c]
+        return c
+
+    def inner(self, c):  # innermost cup of c's structure (where a new cup lands)
+        kids = [k for k, p in self.parent.items() if p == c]
+        return self.inner(kids[0]) if kids else c
+
+    def percept(self):
+        return Percept(self.t, dict(self.parent), {c: True for c in self.pos},
+                       {c: self.pos[self.root(c)] for c in self.pos},
+                       {"left": np.array([0.35, -0.1, 0.8]), "right": np.array([0.35, 0.1, 0.8])},
+                       dict(self.held), dict(self.shaped))
+
+    def execute(self, cmd):
+        if cmd.action == "shape":
+            self.shaped[cmd.hand] = True
+        elif cmd.action == "grasp":
+            self.held[cmd.hand] = cmd.target
+        else:
+            self.parent[cmd.target] = self.inner(self.root(cmd.recipient))
+            self.held[cmd.hand], self.shaped[cmd.hand] = None, False
+
+    def state(self):
+        d = {c: {"index": int(c[3:]), "position": list(self.pos[c]), "orientation": [0, 0, 0, 1], "tilt": 0.0,
+                 "parent": self.parent[c], "relation": "inside" if self.parent[c] else None, "hidden": False}
+             for c in self.pos}
+        return WorldState.from_dict({"t": self.t, "cups": d, "hidden": [], "held": {}})
+
+
+def imitate(n, model, seed=0, order=None):
+    s = learned(n)
+    goals = extract_goals(s, cups(n), {c: k for k, c in enumerate(cups(n))})
+    world = SymbolicWorld(n, order)
+    r = Retrieval(goals, cups(n), model, seed=seed)
+    words, states = [], [world.state()]
+    for _ in range(2000):
+        cmd = r.tick(world.percept())
+        world.t += 1 / 30
+        if cmd is not None:
+            words.append(cmd.words())
+            world.execute(cmd)
+            if cmd.action == "carry":
+                states.append(world.state())
+        if r.finished:
+            break
+    return words, states, r
+
+
+def test_goals_from_a_learned_seriation():
+    goals = extract_goals(learned(3), cups(3), {c: k for k, c in enumerate(cups(3))})
+    assert [(g.unit, g.recipient) for g in goals] == [(("cup0",), ("cup1",)), (("cup1", "cup0"), ("cup2",))]
+    assert all(len(ca) >= 1 for g in goals for ca in g.cas[1:])
+
+
+def test_mcs_reproduces_figure_5_order():
+    words, states, r = imitate(3, "mcs")
+    assert words == ["shape the hand", "grasp cup 1", "carry cup 1 to cup 2",
+                     "shape the hand", "grasp cup 2", "carry cup 2 to cup 3"]
+    assert states[-1].chain_in_order(cups(3))
+    # sequential activation: the grasp node is active only after the hand shaping was satisfied
+    assert r.log and max(float(e["V"].max()) for e in r.log) > 0.5
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_models_strategies(n):
+    methods = {}
+    for model in ("forward", "callback", "mcs"):
+        ms = []
+        for seed in range(6):
+            rng = np.random.default_rng(seed)
+            _, states, _ = imitate(n, model, seed=seed, order=list(rng.permutation(n)))
+            ms += [a.method for a in classify_acts(states)]
+        methods[model] = ms
+    assert "subassembly" not in methods["forward"] and "subassembly" not in methods["callback"]
+    assert methods["forward"].count("pairing") > len(methods["forward"]) / 2
+    assert methods["callback"].count("pot") > methods["callback"].count("subassembly")
+    assert methods["mcs"].count("subassembly") == 6 * (n - 2)
+
+
+def test_simulation_orders_goals_and_fails_when_impossible():
+    goals = extract_goals(learned(3), cups(3), {c: k for k, c in enumerate(cups(3))})
+    plan = simulate(list(reversed(goals)), {c: None for c in cups(3)})
+    assert [g.k for g in plan] == [0, 1]
+    # cup2 already inside cup0's... an impossible start: cup1 holds cup2, nothing can be done
+    assert simulate(goals, {"cup0": None, "cup1": None, "cup2": "cup1"}) is None
+
+
+def test_bad_model_and_parameters():
+    with pytest.raises(ConfigError, match="unknown retrieval model"):
+        Retrieval([], cups(3), "backward")
+    with pytest.raises(ConfigError, match="theta_p"):
+        Retrieval([], cups(3), "mcs", RetrievalConfig(theta_p=1.5))

@@ -95,3 +95,17 @@ def test_run_refuses_bad_inputs(run_folder, tmp_path, capsys):
     other.write_text(json.dumps(data))
     assert main(["run", "--port", "emulator", "--from", str(run_folder), "--calibration", str(other)]) == 2
     assert "is for device id 0x00000001" in capsys.readouterr().err
+
+
+def test_run_fresh_records_an_episode_then_plays_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "two.toml").write_text("[world]\nn_cups = 2\n[robota.play]\nreturn_time = 0.2\n")
+    rc = main(["run", "--port", "emulator", "--fresh", "--config", "two.toml"])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    (folder,) = [p.parent for p in (tmp_path / "runs").glob("*/motor_targets.json")]
+    assert "run folder:" in out.out and "playing 1 moves (6 waypoints)" in out.out
+    summary = json.loads((folder / "robota_run.json").read_text())
+    assert summary["moves"] == 1 and summary["reached"] == 6
+    assert main(["run", "--port", "emulator", "--fresh", "--from", str(folder)]) == 2
+    assert "cannot be combined with --from" in capsys.readouterr().err

@@ -1,7 +1,7 @@
 """``seriate run``: play a run folder's motor targets on the Robota arm (or its emulator).
 
 Reads ``RUN_FOLDER/motor_targets.json`` (the latest folder under ``runs/`` that has one, unless
-``--from`` names it), maps the moves into the arm's workspace (seriate/robota_driver/workspace.py),
+``--from`` names it; ``--fresh`` records a new episode with ``seriate demo`` first), maps the moves into the arm's workspace (seriate/robota_driver/workspace.py),
 solves IK on urdf/robota_arm.urdf with the QP controller and streams joint targets at
 ``robota.rate`` (100 Hz), logging the state read back into ``robota_log.npz``/``.csv`` and a
 summary into ``robota_run.json`` in the run folder. ``--port emulator`` starts an emulated arm on
@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..config import load_config
 from ..configbase import update
-from ..errors import DataFileError
+from ..errors import ConfigError, DataFileError
 from ..paths import urdf_dir
 from ..world.config import WorldConfig
 
@@ -31,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", required=True, help="serial device (/dev/ttyUSB0), pyserial URL, or 'emulator'")
     parser.add_argument("--calibration", metavar="FILE", help="calibration file (default: the one in calibration/ for the connected device id)")
     parser.add_argument("--from", dest="run_folder", metavar="RUN_FOLDER", help="run folder with motor_targets.json (default: the latest under runs/)")
+    parser.add_argument("--fresh", action="store_true", help="first run `seriate demo` (same --config) into a new run folder, then play it")
     parser.add_argument("--config", metavar="FILE", help="TOML configuration file")
     parser.add_argument("--rate", type=float, help="joint target streaming rate [Hz] (robota.rate)")
     parser.add_argument("--moves", type=int, metavar="N", help="play only the first N moves")
@@ -52,6 +53,18 @@ def find_run_folder(explicit: str | None) -> Path:
             "first (it writes a fresh episode there), or pass --from RUN_FOLDER"
         )
     return found[-1]
+
+
+def fresh_episode(config: str | None) -> Path:
+    """Record a new episode with the demo's own code (as ``seriate demo --config CONFIG``)."""
+    from . import demo
+
+    parser = argparse.ArgumentParser()
+    demo.add_arguments(parser)
+    folder = demo._run_folder(None)
+    demo_args = parser.parse_args(["--out", str(folder)] + (["--config", config] if config else []))
+    demo.run(demo_args)  # exit code 1 (structure not as planned) still leaves its motor targets
+    return find_run_folder(str(folder))
 
 
 def _world_config(folder: Path, default: WorldConfig) -> WorldConfig:
@@ -78,7 +91,9 @@ def run(args: argparse.Namespace) -> int:
     from ..robota_driver.workspace import MOTOR_TARGETS_FILE, WorkspaceMap, load_motor_targets, waypoints
 
     cfg = load_config(args.config, {"robota.rate": args.rate})
-    folder = find_run_folder(args.run_folder)
+    if args.fresh and args.run_folder:
+        raise ConfigError("--fresh records a new episode; it cannot be combined with --from")
+    folder = fresh_episode(args.config) if args.fresh else find_run_folder(args.run_folder)
     moves = load_motor_targets(folder / MOTOR_TARGETS_FILE)
     if args.moves is not None:
         moves = moves[: max(0, args.moves)]

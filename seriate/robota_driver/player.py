@@ -1,6 +1,7 @@
 """Play hand waypoints on the Robota arm: IK on its URDF, joint targets streamed at a fixed rate.
 
-Each control tick (``RobotaConfig.rate``, 100 Hz by default) takes one step of the QP controller
+Each control tick (``RobotaConfig.rate``, 100 Hz by default, on a fixed schedule that catches
+up after a short delay of the host) takes one step of the QP controller
 (``seriate.control``, position task on the ``hand`` frame) from the last commanded configuration
 towards the current waypoint, sends the result through the driver (which clamps it into the
 calibrated limits and caps step and speed) and logs the state the arm replies with. A waypoint is
@@ -30,6 +31,7 @@ from .workspace import Waypoint
 
 HAND_FRAME = "hand"
 LOG_NPZ, LOG_CSV = "robota_log.npz", "robota_log.csv"
+CATCH_UP = 5  # [periods] a tick later than this restarts the schedule; less late ones catch up
 
 
 @dataclass
@@ -114,8 +116,8 @@ def play(driver: RobotaDriver, model: RobotModel, path: list[Waypoint], config: 
         pause = next_tick - time.monotonic()
         if pause > 0:
             time.sleep(pause)
-        else:
-            next_tick = time.monotonic()  # late: do not try to catch up with a burst
+        elif pause < -CATCH_UP * dt:
+            next_tick = time.monotonic()  # far behind (a stall): restart the schedule from now
         return state
 
     for k, wp in enumerate(path):

@@ -113,6 +113,7 @@ def test_model_runs_without_the_simulator():
         import seriate.model
         from seriate.model import observe
         from seriate.model.scripted import ScriptedDemonstration
+        from seriate.model import figures
         demo = ScriptedDemonstration(3, seed=2, frame_type=types.SimpleNamespace)
         st = observe(demo, record=False)
         assert st.demonstrated_order() == demo.expected_order(), st.demonstrated_order()

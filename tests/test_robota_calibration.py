@@ -169,7 +169,7 @@ class _Person:
         p = self.prompt
         if p.startswith("Joint "):
             j = int(p.split()[1]) - 1
-            spec = self.emu._servos[j].spec
+            spec = self.emu.specs[j]
             for raw in (spec.hard_min - 100, spec.hard_max + 100, spec.start):  # to each stop, held there
                 self.emu.move_by_hand(j, raw)
                 time.sleep(0.06)

@@ -95,14 +95,14 @@ class EmulatorOperator:
         self.log.append(text)
 
     def sweep(self, joint, name, sample):
-        spec = self.emulator._servos[joint].spec
+        spec = self.emulator.specs[joint]
         for raw in np.concatenate([np.linspace(spec.start, spec.hard_min - 100, 15), np.linspace(spec.hard_min - 100, spec.hard_max + 100, 30), np.linspace(spec.hard_max + 100, spec.start, 15)]):
             self.emulator.move_by_hand(joint, raw)
             sample()
 
     def _zero(self) -> None:
-        for j, s in enumerate(self.emulator._servos):
-            self.emulator.move_by_hand(j, s.spec.zero + self.rng.integers(-self.zero_error, self.zero_error + 1))
+        for j, spec in enumerate(self.emulator.specs):
+            self.emulator.move_by_hand(j, spec.zero + self.rng.integers(-self.zero_error, self.zero_error + 1))
 
     def hold_zero_pose(self, sample):
         self._zero()

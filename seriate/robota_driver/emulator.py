@@ -18,7 +18,7 @@ import math
 import random
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -124,6 +124,11 @@ class RobotaEmulator:
     @property
     def n_joints(self) -> int:
         return len(self._servos)
+
+    @property
+    def specs(self) -> tuple[ServoSpec, ...]:
+        """The servos as built (stops, true zero, direction): what a calibration should find."""
+        return tuple(s.spec for s in self._servos)
 
     @property
     def info(self) -> P.DeviceInfo:

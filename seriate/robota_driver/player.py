@@ -24,7 +24,7 @@ from ..control.base import Targets
 from ..control.config import ControlConfig
 from ..control.factory import make_solver
 from ..control.robot_model import RobotModel
-from .calibration import CalibrationError
+from .errors import CalibrationError
 from .config import RobotaConfig
 from .driver import RobotaDriver
 from .workspace import Waypoint

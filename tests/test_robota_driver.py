@@ -324,3 +324,15 @@ def test_robota_emulator_subcommand_serves_until_stopped(tmp_path):
         out, err = proc.communicate(timeout=10)
     assert proc.returncode == 0, err
     assert not link.exists()
+
+
+def test_torque_lost_without_a_request_stops_the_stream(server, cal):
+    emu = server.emulator
+    with RobotaDriver(server.path, calibration=cal) as arm:
+        arm.torque_on()
+        arm.command(arm.state.q)
+        with emu._lock:  # the board browns out and restarts: torque off, no fault latched
+            for s in emu._servos:
+                s.torque = False
+        with pytest.raises(RobotaDeviceFault, match="torque went off on joints \\[0, 1, 2, 3, 4\\]"):
+            arm.command(arm.state.q)

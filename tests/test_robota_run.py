@@ -109,3 +109,20 @@ def test_run_fresh_records_an_episode_then_plays_it(tmp_path, monkeypatch, capsy
     assert summary["moves"] == 1 and summary["reached"] == 6
     assert main(["run", "--port", "emulator", "--fresh", "--from", str(folder)]) == 2
     assert "cannot be combined with --from" in capsys.readouterr().err
+
+
+def test_run_refuses_a_latched_fault_unless_told_to_clear_it(run_folder, capsys, monkeypatch):
+    from seriate.robota_driver import emulator as E
+
+    class Tripped(E.RobotaEmulator):  # the arm's last session ended with its watchdog tripping
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            self._faults = E.P.Fault.WATCHDOG
+
+    monkeypatch.setattr(E, "RobotaEmulator", Tripped)
+    fast = str(run_folder.parent.parent / "fast.toml")
+    assert main(["run", "--port", "emulator", "--from", str(run_folder), "--moves", "1", "--config", fast]) == 2
+    assert "latched fault (WATCHDOG)" in capsys.readouterr().err
+    assert main(["run", "--port", "emulator", "--from", str(run_folder), "--moves", "1", "--config", fast,
+                 "--clear-fault"]) == 0
+    assert "cleared the latched fault (WATCHDOG)" in capsys.readouterr().out

@@ -35,6 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", metavar="FILE", help="TOML configuration file")
     parser.add_argument("--rate", type=float, help="joint target streaming rate [Hz] (robota.rate)")
     parser.add_argument("--moves", type=int, metavar="N", help="play only the first N moves")
+    parser.add_argument("--clear-fault", action="store_true",
+                        help="clear a fault latched on the arm (watchdog, emergency stop) before playing; remove its cause first")
 
 
 def find_run_folder(explicit: str | None) -> Path:
@@ -84,7 +86,8 @@ def _world_config(folder: Path, default: WorldConfig) -> WorldConfig:
 
 def run(args: argparse.Namespace) -> int:
     from ..robota_driver.calibration import find_calibration
-    from ..robota_driver.driver import RobotaDriver
+    from ..robota_driver.driver import RobotaDriver, fault_names
+    from ..robota_driver.errors import RobotaDeviceFault
     from ..robota_driver.emulator import RobotaEmulator
     from ..robota_driver.player import arm_model, play, write_log
     from ..robota_driver.pty_server import PtyServer
@@ -112,6 +115,14 @@ def run(args: argparse.Namespace) -> int:
             cal_path = Path(args.calibration) if args.calibration else find_calibration(arm.info.device_id)
             arm.set_calibration(cal_path)
             model = arm_model(urdf_dir() / "robota_arm.urdf", arm)
+            faults = arm.read_state().faults
+            if faults and not args.clear_fault:
+                raise RobotaDeviceFault(
+                    f"the arm has a latched fault ({fault_names(faults)}); remove its cause, then run "
+                    "again with --clear-fault", faults=faults)
+            if faults:
+                arm.clear_fault()
+                print(f"cleared the latched fault ({fault_names(faults)})")
             print(f"playing {len(moves)} moves ({len(path)} waypoints) from {folder} on device "
                   f"{arm.info.device_id:#010x} at {cfg.robota.rate:g} Hz")
             result = play(arm, model, path, cfg.robota, cfg.control)

@@ -84,6 +84,7 @@ class RobotaDriver:
         self._last_request = 0.0
         self._closed = False
         self.fault_latched = False
+        self._torque_expected = 0  # joints the driver switched torque on for
         self.calibration: RobotaCalibration | None = None
         self.state: RobotaState | None = None
         self._port = self._open(port)
@@ -104,7 +105,8 @@ class RobotaDriver:
 
     def _open(self, port):
         if not isinstance(port, (str, os.PathLike)):
-            return port  # already a port object (an EmulatorPort, an open serial.Serial)
+            port.timeout = POLL  # already a port object (an EmulatorPort, an open serial.Serial)
+            return port
         import serial
 
         try:
@@ -293,17 +295,21 @@ class RobotaDriver:
                 f"by hand (raw now {state.raw.astype(int).tolist()}, ranges {list(cal.raw_limits)})")
         goals = np.clip(state.raw, lo, hi).astype(int)
         self._parse_state(self._transact(P.Command.SET_GOALS, P.pack_goals(goals.tolist(), self._speed_counts(None))))
-        self._transact(P.Command.TORQUE, P.MASK.pack((1 << self.n_joints) - 1))
+        mask = (1 << self.n_joints) - 1
+        self._transact(P.Command.TORQUE, P.MASK.pack(mask))
+        self._torque_expected = mask
         self._start_keepalive()
         return self.read_state()
 
     def torque_off(self) -> None:
         self._stop_keepalive()
+        self._torque_expected = 0
         self._transact(P.Command.TORQUE, P.MASK.pack(0))
 
     def emergency_stop(self) -> None:
         """Torque off on every joint and a latched fault, until clear_fault()."""
         self._stop_keepalive()
+        self._torque_expected = 0
         self._transact(P.Command.EMERGENCY_STOP)
 
     def clear_fault(self) -> None:
@@ -346,7 +352,15 @@ class RobotaDriver:
         lo, hi = np.array(cal.raw_limits).T
         raw = np.clip(np.rint(cal.to_raw(goal)), lo, hi).astype(int)
         payload = self._transact(P.Command.SET_GOALS, P.pack_goals(raw.tolist(), self._speed_counts(max_speed)))
-        return self._parse_state(payload)
+        state = self._parse_state(payload)
+        lost = self._torque_expected & ~state.torque_mask
+        if lost:  # the device dropped torque by itself (reset, brown-out): do not stream into a limp arm
+            self._torque_expected = 0
+            self._stop_keepalive()
+            raise RobotaDeviceFault(
+                f"torque went off on joints {[j for j in range(self.n_joints) if lost >> j & 1]} without a "
+                f"request (latched faults: {fault_names(state.faults)}); check the arm's power", faults=state.faults)
+        return state
 
     # --- watchdog feeding -----------------------------------------------------------------
 

@@ -52,7 +52,7 @@ def find_run_folder(explicit: str | None) -> Path:
     if not found:
         raise DataFileError(
             f"no run folder with {MOTOR_TARGETS_FILE} under {str(RUNS_DIR.resolve())!r}: run `seriate demo` "
-            "first (it writes a fresh episode there), or pass --from RUN_FOLDER"
+            "first (it writes a fresh episode there), pass --from RUN_FOLDER, or add --fresh"
         )
     return found[-1]
 

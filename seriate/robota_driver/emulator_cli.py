@@ -16,8 +16,16 @@ from .pty_server import PtyServer
 HELP = "serve an emulated Robota arm on a pseudo-terminal (prints its device path)"
 
 
+def device_id(text: str) -> int:
+    """A 32-bit device id, decimal or 0x-hexadecimal."""
+    value = int(text, 0)
+    if not 0 <= value < 2**32:
+        raise ValueError(text)
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--device-id", type=lambda s: int(s, 0), default=EmulatorConfig().device_id,
+    parser.add_argument("--device-id", type=device_id, default=EmulatorConfig().device_id,
                         help="device id the emulator reports (default %(default)#010x, the shipped calibration's)")
     parser.add_argument("--watchdog", type=float, default=EmulatorConfig().watchdog_period,
                         help="watchdog period at power-up [s], 0 = off (default %(default)s)")

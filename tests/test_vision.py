@@ -173,13 +173,20 @@ def test_frame_rate_above_simulation_rate_is_refused(scene):
     check_frame_rate(240.0, DT)
 
 
-def test_nan_camera_pose_is_refused(scene):
-    cam = EyeCamera(scene.client, scene.eyes[0].body_id, -1, "child.left_eye", CameraConfig())
-    cam.pose = lambda: __import__("seriate.vision.camera", fromlist=["pose_axes"]).pose_axes(
-        (np.nan, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0), cam.name
-    )
-    with pytest.raises(VisionError, match="not finite"):
-        cam.render()
+def test_nan_camera_pose_is_refused(scene, sources):
+    eye = scene.eyes[0]
+    pos0 = p.getBasePositionAndOrientation(eye.body_id, physicsClientId=scene.client)
+    cam, _ = sources
+    try:
+        scene.move(eye, (math.nan, pos0[0][1], pos0[0][2]), pos0[1])
+        with pytest.raises(VisionError, match="not finite"):
+            cam.capture(0.0)
+        scene.move(eye, pos0[0], (math.nan, 0.0, 0.0, 1.0))
+        with pytest.raises(VisionError, match="not finite"):
+            cam.render()
+    finally:
+        scene.move(eye, *pos0)
+    cam.render()
 
 
 def test_eye_inside_geometry_is_refused(scene):

@@ -165,3 +165,18 @@ def test_both_robots_hands_are_skin():
             assert f.skin[kinds == "hand"].all() and not f.skin[kinds == "cup"].any(), (src.label, f.skin)
     finally:
         scene.close()
+
+
+def test_record_tool_writes_a_replayable_stream(tmp_path, capsys):
+    from seriate.vision.record import main
+    from seriate.vision.stream import read_meta
+
+    out = tmp_path / "features.npz"
+    assert main(["--out", str(out), "--cups", "2", "--strategy", "pairing", "--source", "ground_truth"]) == 0
+    frames = load_stream(out)
+    assert len(frames) > 100 and frames[0].source == "replay:ground_truth"
+    assert frames[0].object_ids[:2] == ("cup0", "cup1") and not frames[-1].visible[0]  # cup0 nested
+    assert read_meta(out)["meta"]["world"]["n_cups"] == 2
+    assert "feature stream" in capsys.readouterr().out
+    assert main(["--out", str(out), "--source", "sonar"]) == 2  # a bad value: one-line error, code 2
+    assert "camera.source" in capsys.readouterr().err

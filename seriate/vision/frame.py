@@ -10,6 +10,13 @@ Consumers: the model (``seriate.model``), which never touches the simulator.
 
 The object set is fixed for a stream: ``object_ids`` lists every known object in a fixed order
 (cups first, then hands), whether visible now or not.
+
+Components (docs/vision.md has the definitions and the normalisation constants of
+``CameraConfig``): colour = mean (R, G, B); location = centre (X, Y, Z) over the workspace box;
+motion = (|vx|, |vy|, |vz|) / max_speed (0 speed -> 0); size = world-axis extents / max_size;
+shape = (aspect ez / (ez + max(ex, ey)), silhouette compactness, 0.5 + 0.5 taper_gain taper);
+rotation = (0.5 + 0.5 e cos 2 theta, 0.5 + 0.5 e sin 2 theta, e), theta the silhouette's
+principal axis in the image and e its elongation.
 """
 
 from __future__ import annotations

@@ -58,14 +58,18 @@ def main(argv=None) -> int:
                 save_calibration(cal, out)
                 print(f"wrote {out}")
             arm.set_calibration(cal)
-            if not args.no_verify:
-                checks = C.verify(arm, C.verification_poses(cal), settle=args.settle, truth=truth)
+            poses = C.verification_poses(cal)
+            if not args.no_verify and not operator.confirm(
+                    f"Torque goes on and the arm moves to {len(poses)} known poses. Is the area clear?"):
+                print("verification skipped")
+            elif not args.no_verify:
+                checks = C.verify(arm, poses, settle=args.settle, truth=truth)
                 print(C.report(checks, [j.name for j in cal.joints]))
     except SeriateError as exc:
         print(f"calibrate_robota: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("calibrate_robota: interrupted; torque is off, nothing written", file=sys.stderr)
+        print("calibrate_robota: interrupted; torque is off (a calibration file is only written once complete)", file=sys.stderr)
         return 130
     finally:
         if server is not None:

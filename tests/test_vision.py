@@ -275,3 +275,35 @@ def test_seg_lut_maps_body_and_link():
     lut = SegLut([[(3, -1)], [(5, 18)], [(5, 26), (5, 5)]], 2)
     seg = np.array([-1, 3, 5, 5 + (19 << 24), 5 + (27 << 24), 5 + (6 << 24), 3 + (1 << 24), 4, 9000])
     assert lut(seg).tolist() == [3, 0, 3, 1, 2, 2, 3, 3, 3]
+
+
+@pytest.mark.parametrize(
+    "key,value,needle",
+    [
+        ("camera.width", 0, "camera.width"),
+        ("camera.height", -1, "camera.height"),
+        ("camera.fps", 0.0, "camera.fps"),
+        ("camera.workspace_min", [1.0, 1.0, 1.0], "below camera.workspace_max"),
+        ("camera.workspace_max", [1.0, 1.0], "three finite numbers"),
+        ("camera.near_clearance", 0.005, "at least camera.near"),
+        ("camera.source", "sonar", "one of"),
+    ],
+)
+def test_bad_camera_configuration_is_refused(key, value, needle):
+    from seriate.config import load_config
+    from seriate.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=needle):
+        load_config(overrides={key: value})
+
+
+def test_one_eye_sees_as_two(scene, sources):
+    import dataclasses
+
+    cam, gt = sources
+    one = CameraSource(dataclasses.replace(scene.watch(), child_eyes=scene.watch().child_eyes[:1]), CameraConfig(), DT)
+    f1, f2, g = one.capture(0.0), cam.capture(0.0), gt.capture(0.0)
+    assert len(one.cameras) == 1 and f1.visible[:7].all() and f2.visible[:7].all()  # the child's hands: image edge
+    cups = _cups(f1)
+    assert np.linalg.norm(f1.positions[cups] - g.positions[cups], axis=1).max() < 0.01
+    np.testing.assert_allclose(f1.units[cups, 0], f2.units[cups, 0], atol=0.05)

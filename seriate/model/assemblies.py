@@ -65,7 +65,7 @@ class CellAssemblies:
         self.w = np.zeros((cap, E))  # w^CA-F, eq. 13
         self.theta = np.zeros((cap, E))  # Theta^CA-F per entry (masked)
         self.n_upd = np.zeros(cap, np.int64)
-        self.loc = np.full((cap, 3), np.nan)  # [m]
+        self.loc = np.full((cap, 3), 1e9)  # [m]
         self.kind = np.zeros(cap, np.int16)
         self.visible_ca = np.zeros(cap, bool)
         self.created_t = np.full(cap, np.nan)  # [s]
@@ -100,7 +100,7 @@ class CellAssemblies:
         self.w[i] = np.where(mask, w_or.reshape(-1), 0.0)
         self.theta[i] = np.where(mask, drive.reshape(-1), 0.0)
         self.n_upd[i] = 1
-        self.loc[i] = location
+        self.loc[i] = np.where(np.isfinite(location), location, 1e9)  # [m]; unknown: never near
         self.kind[i] = KINDS.index(kind)
         self.visible_ca[i] = visible
         self.created_t[i] = t
@@ -134,33 +134,42 @@ class CellAssemblies:
         net: (n,) subnetwork label of each object (-1 out of view); position: (n, 3) [m];
         drive: (n, 5) w^OR V^F; in_focus: (n,) bool, the objects the focus covers. Each assembly
         compares its thresholds with the current drives of the subnetwork(s) its members are in.
+        Only the assemblies the focus covers (V^SA-O = 1) are evaluated: S = 0 for the others.
         """
         m, n = self.m, self.n_obj
-        if m == 0:
+        self.AB[:m] = 0.0
+        self.S[:m] = 0.0
+        self.group[:m] = -1
+        if m == 0 or not in_focus.any():
             return
-        onehot = (net[:, None] == np.arange(n)[None, :]) & (net[:, None] >= 0)  # (n objects, n labels)
-        mem = self.members[:m]
-        nets = (mem.astype(np.int32) @ onehot.astype(np.int32)) > 0  # (m, labels) subnetworks touched
-        here = (nets.astype(np.int32) @ onehot.T.astype(np.int32)) > 0  # (m, n) objects there now
-        d = np.repeat(here, N_F, axis=1) * drive.reshape(1, -1)
-        AB = self._ab(self.theta[:m], d)
-        pos = np.nan_to_num(position, nan=0.0)
-        seen = mem & np.all(np.isfinite(position), axis=1)[None, :]
+        cand = np.flatnonzero(self.members[:m] @ in_focus)  # a member is in the focus
+        if cand.size == 0:
+            return
+        mem = self.members[cand]
+        ok = np.all(np.isfinite(position), axis=1)
+        seen = mem & ok[None, :]
         cnt = seen.sum(axis=1)
-        centre = (seen.astype(float) @ pos) / np.maximum(cnt, 1)[:, None]
-        dist = np.linalg.norm(centre - np.nan_to_num(self.loc[:m], nan=np.inf), axis=1)
-        placed = (cnt > 0) & (dist < self.cfg.location_radius)
-        sees = (mem & in_focus[None, :]).any(axis=1) & placed  # V^SA-O_i
-        self.AB[:m] = np.where(sees, AB, 0.0)
-        self.S[:m] = H_threshold(self.AB[:m], self.cfg.theta_s) * sees
-        self.group[:m] = np.where(nets.any(axis=1), np.argmax(nets, axis=1), -1)
+        centre = (seen @ np.where(ok[:, None], position, 0.0)) / np.maximum(cnt, 1)[:, None]
+        dist2 = np.sum((centre - self.loc[cand]) ** 2, axis=1)
+        placed = (cnt > 0) & (dist2 < self.cfg.location_radius**2)  # V^SA-O_i
+        cand, mem = cand[placed], mem[placed]
+        if cand.size == 0:
+            return
+        onehot = (net[:, None] == np.arange(n)[None, :]) & (net[:, None] >= 0)  # (objects, labels)
+        nets = (mem @ onehot) > 0  # (k, labels): subnetworks its members are in now
+        here = (nets @ onehot.T) > 0  # (k, n): the objects there now
+        d = np.repeat(here, N_F, axis=1) * drive.reshape(1, -1)
+        AB = self._ab(self.theta[cand], d)
+        self.AB[cand] = AB
+        self.S[cand] = H_threshold(AB, self.cfg.theta_s)
+        self.group[cand] = np.argmax(nets, axis=1)
 
     def knows(self, members: np.ndarray, centre: np.ndarray, d: np.ndarray) -> bool:
         """True if an assembly with exactly these members, made near ``centre`` [m], is satisfied by
         the drives ``d`` (E,) of their subnetwork."""
         m = self.m
-        dist = np.linalg.norm(np.nan_to_num(self.loc[:m] - centre, nan=np.inf), axis=1)
-        near = dist < self.cfg.location_radius
+        dist2 = np.sum((self.loc[:m] - np.where(np.isfinite(centre), centre, -1e9)) ** 2, axis=1)
+        near = dist2 < self.cfg.location_radius**2
         same = np.flatnonzero(np.all(self.members[:m] == members, axis=1) & near)
         if same.size == 0:
             return False
@@ -181,15 +190,17 @@ class CellAssemblies:
         self.V[:m] = V
         sat = self.S[:m] > 0
         vf, dv = V_F.reshape(-1), np.abs(dV_F.reshape(-1))
-        mask, w = self.mask[:m], self.w[:m]
-        if sat.any():  # running feature threshold over the ticks the CA is satisfied
-            n = self.n_upd[:m][sat][:, None]
-            th = (self.theta[:m][sat] * n + np.where(mask[sat], w[sat] * vf, 0.0)) / (n + 1)
-            self.theta[:m][sat] = th
-            self.n_upd[:m][sat] += 1
-        dw = cfg.eta_CA * V[:, None] * ((1.0 - dv) * (vf - w) - dv * w)  # eq. 13
-        self.w[:m] = np.where(mask, w + dw, 0.0)
+        si = np.flatnonzero(sat)
+        if si.size:  # running feature threshold over the ticks the CA is satisfied
+            n = self.n_upd[si][:, None]
+            self.theta[si] = (self.theta[si] * n + np.where(self.mask[si], self.w[si] * vf, 0.0)) / (n + 1)
+            self.n_upd[si] += 1
         active = V > cfg.theta_active
+        ai = np.flatnonzero(active)  # "an activated CA learns" (5.3.3): eq. 13 for the active ones
+        if ai.size:
+            w = self.w[ai]
+            dw = cfg.eta_CA * V[ai, None] * ((1.0 - dv) * (vf - w) - dv * w)  # eq. 13
+            self.w[ai] = np.where(self.mask[ai], w + dw, 0.0)
         best = self._maximally_satisfied(sat)
         precedence_update(self.W_P[:m, :m], V, best, active, cfg.eta)
         state = np.where(active, ACTIVE, SILENT).astype(np.int8)

@@ -193,7 +193,7 @@ class Observer:
             visible=ca.visible_ca[:m].copy(),
             members=ca.members[:m].copy(),
             created_t=ca.created_t[:m].copy(),
-            location=ca.loc[:m].copy(),
+            location=np.where(ca.loc[:m] > 1e8, np.nan, ca.loc[:m]),
             W_P=ca.W_P[:m, :m].copy(),
             V=ca.V[:m].copy(),
             weights=self.weights,

@@ -129,38 +129,41 @@ class ObjectRecognition:
         # nesting: who vanished, who came back
         vanished = self.visible & ~visible
         self.inside[visible] = OUTSIDE
-        self._containers(vanished, visible)
+        if vanished.any():
+            self._containers(vanished, visible)
         # positions: seen, or carried by the container (transitively)
         pos = np.where(visible[:, None], frame.positions, np.nan)
+        nested = self.inside >= 0
         root = self.inside.copy()
-        for _ in range(len(root)):
-            nxt = np.where(root >= 0, self.inside[np.maximum(root, 0)], OUTSIDE)
-            deeper = (root >= 0) & (nxt >= 0)
+        while nested.any():
+            nxt = self.inside[np.maximum(root, 0)]
+            deeper = nested & (nxt >= 0) & (nxt != root)
             if not deeper.any():
                 break
             root = np.where(deeper, nxt, root)
-        nested = root >= 0
-        pos[nested] = pos[root[nested]]
+        if nested.any():
+            pos[nested] = pos[root[nested]]
         # subnetworks: co-located visible objects, plus what is nested in them
-        ok = visible & np.all(np.isfinite(pos), axis=1)
-        d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
-        close = ok[:, None] & ok[None, :] & (np.nan_to_num(d, nan=np.inf) < cfg.colocation_radius)
+        ok = visible & np.isfinite(pos).all(axis=1)
+        p = np.where(ok[:, None], pos, 0.0)
+        d2 = np.sum((p[:, None, :] - p[None, :, :]) ** 2, axis=2)
+        close = ok[:, None] & ok[None, :] & (d2 < cfg.colocation_radius**2)
         label = components(close)
         net = np.where(ok, label, OUTSIDE)
-        net[nested] = np.where(ok[root[nested]], label[root[nested]], OUTSIDE)
+        if nested.any():
+            net[nested] = np.where(ok[root[nested]], label[root[nested]], OUTSIDE)
         # structural events, reported to every member of the subnetwork where they happened
         events = np.where(fe.any(axis=1), EV_FEATURE, 0)
         if self.started:
             was = self.net
-            for l in range(len(net)):
-                if net[l] == OUTSIDE or was[l] == OUTSIDE:
-                    continue
-                now_m, was_m = net == net[l], was == was[l]
-                if (now_m & ~was_m & (was != OUTSIDE)).any():
-                    events[l] |= EV_CONTACT
-                if (was_m & ~now_m & (net != OUTSIDE)).any():
-                    events[l] |= EV_SEPARATION
-            for l in np.flatnonzero(vanished & (self.inside >= 0) & (net != OUTSIDE)):
+            now_in, was_in = net != OUTSIDE, was != OUTSIDE
+            both = now_in & was_in
+            same_now = (net[:, None] == net[None, :]) & now_in[:, None]
+            same_was = (was[:, None] == was[None, :]) & was_in[:, None]
+            joined = (same_now & ~same_was & was_in[None, :]).any(axis=1) & both
+            parted = (same_was & ~same_now & now_in[None, :]).any(axis=1) & both
+            events = events | np.where(joined, EV_CONTACT, 0) | np.where(parted, EV_SEPARATION, 0)
+            for l in np.flatnonzero(vanished & (self.inside >= 0) & now_in):
                 events[net == net[l]] |= EV_DISAPPEAR
         self.V_F, self.visible, self.position, self.net = V_F, visible, pos, net
         self.started = True

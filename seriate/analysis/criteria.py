@@ -38,7 +38,7 @@ class Criteria:
     size: bool
 
     def as_dict(self) -> dict[str, bool]:
-        return {PROXIMITY: self.proximity, CONTIGUITY: self.contiguity, SIZE: self.size}
+        return {PROXIMITY: bool(self.proximity), CONTIGUITY: bool(self.contiguity), SIZE: bool(self.size)}
 
 
 def _xy(state, name: str) -> np.ndarray:

@@ -1,0 +1,281 @@
+"""One whole episode: the caretaker demonstrates, the child watches and learns, the child imitates.
+
+1. Demonstration: a world from the seed (random layout); the caretaker builds the structure of
+   ``cfg.demo.strategy`` (default a full seriation); at every control step the child's frame
+   source (its eye cameras, or the labelled ground-truth source) is polled and each FeatureFrame
+   goes to the child's learner (``imitation.learning``). Only frames reach the child.
+2. Imitation: the cups are handed to the child (``imitation.layout``: the demonstration's array
+   turned towards it, or a new scrambled one with ``rescramble``) in a fresh world; the child's
+   camera feeds its perception, retrieval (``model.retrieval``, the chosen model) ticks on every
+   frame and its commands are executed by the child's arm (``imitation.act``).
+3. Judging, from the simulator's world state (never shown to the child): the combining acts and
+   their methods and criteria (``analysis``), and whether all cups ended nested in the
+   demonstrated order.
+
+``run_episode`` returns an :class:`EpisodeResult`; ``row()`` is its line of the experiment CSV.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .analysis import classify_act, summarise, with_criteria
+from .analysis.summary import EpisodeCounts
+from .errors import ConfigError
+from .imitation.config import MODELS, ImitationConfig, RetrievalConfig
+
+CHILD_LEFT_SIGN = -1.0  # the child faces -X: its left hand is on world -Y
+SETTLE_TIME = 0.5  # [s] the child looks at its cups before it acts
+
+
+@dataclass
+class Timings:
+    """Wall time [s] by stage."""
+
+    physics: float = 0.0
+    rendering: float = 0.0
+    features: float = 0.0
+    model: float = 0.0
+    total: float = 0.0
+
+    @property
+    def ik_and_control(self) -> float:
+        """Everything else: kinematic solvers, primitives, world states, bookkeeping."""
+        return max(0.0, self.total - self.physics - self.rendering - self.features - self.model)
+
+
+@dataclass
+class EpisodeResult:
+    model: str
+    seed: int
+    n_cups: int
+    rescramble: bool
+    demo_ok: bool
+    learned: object  # imitation.learning.Learned
+    commands: list = field(default_factory=list)  # (Command, ok, primitives)
+    acts: list = field(default_factory=list)  # analysis.CombiningAct with criteria
+    counts: EpisodeCounts = field(default_factory=EpisodeCounts)
+    complete: bool = False
+    final: object = None  # WorldState after imitation
+    states: list = field(default_factory=list)  # WorldState at each act boundary
+    demo_time: float = 0.0  # [s] simulated
+    imitation_time: float = 0.0  # [s] simulated
+    timings: Timings = field(default_factory=Timings)
+    retrieval_log: list = field(default_factory=list)
+    frames: list = field(default_factory=list)  # (t, FeatureFrame) of the imitation, if kept
+    error: str = ""
+    lost_frames: int = 0  # frames the camera refused to render (eye clearance probe)
+    vision_errors: list = field(default_factory=list)
+
+    @property
+    def simulated_time(self) -> float:
+        return self.demo_time + self.imitation_time
+
+    def actions_text(self) -> str:
+        """The child's actions in the paper's wording, e.g. "shape the hand, grasp cup 1, ..."."""
+        steps, cur = [], []
+        for cmd, ok, _ in self.commands:
+            cur.append(cmd.words() + ("" if ok else " (failed)"))
+            if cmd.action == "carry" or not ok:
+                steps.append(", ".join(cur))
+                cur = []
+        if cur:
+            steps.append(", ".join(cur))
+        return "; ".join(steps)
+
+    def structure_text(self) -> str:
+        if self.final is None:
+            return ""
+
+        def tree(t):
+            inner = ", ".join(tree(c) for c in t["children"])
+            return t["cup"] + (f"[{inner}]" if inner else "")
+        return " ".join(tree(t) for t in self.final.forest())
+
+    def row(self) -> dict:
+        r = {"model": self.model, "seed": self.seed, "n_cups": self.n_cups, "rescramble": self.rescramble,
+             "complete": self.complete, "actions": self.actions_text(), "structure": self.structure_text(),
+             "simulated_time": round(self.simulated_time, 3), "wall_time": round(self.timings.total, 3),
+             "error": self.error}
+        r.update(self.counts.as_row())
+        return r
+
+
+def _timed(obj, name: str, timings: Timings, slot: str) -> None:
+    """Wrap the bound method ``obj.name`` so that its wall time adds to ``timings.slot``."""
+    fn = getattr(obj, name)
+
+    def wrapper(*a, **kw):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **kw)
+        finally:
+            setattr(timings, slot, getattr(timings, slot) + time.perf_counter() - t0)
+    setattr(obj, name, wrapper)
+
+
+def _instrument(scene, source, timings: Timings) -> None:
+    _timed(scene, "step", timings, "physics")
+    if hasattr(source, "render") and hasattr(source, "extract"):
+        _timed(source, "render", timings, "rendering")
+        _timed(source, "extract", timings, "features")
+    else:
+        _timed(source, "measure", timings, "features")
+
+
+def sections(cfg) -> tuple[RetrievalConfig, ImitationConfig]:
+    r = getattr(cfg, "retrieval", None) or RetrievalConfig()
+    i = getattr(cfg, "imitation", None) or ImitationConfig()
+    return r, i
+
+
+def demonstrate_and_learn(cfg, seed: int, timings: Timings, record_stream: str | None = None):
+    """Phase 1: the caretaker demonstrates in a world from ``seed``; the child learns from frames.
+
+    Returns (Learned, demonstration result, initial cup centres (n, 2) [m])."""
+    from .imitation.learning import ChildLearner
+    from .vision import source_from_scene
+    from .vision.stream import StreamRecorder
+    from .world.demonstration import plan_demonstration, run_demonstration
+    from .world.scene import build_scene
+    from .world.state import world_state
+
+    retrieval, _ = sections(cfg)
+    world = dataclasses.replace(cfg.world, seed=seed)
+    scene = build_scene(world)
+    try:
+        source = source_from_scene(scene, cfg.camera, scene.dt)
+        _instrument(scene, source, timings)
+        learner = ChildLearner(cfg.model)
+        recorder = StreamRecorder({"seed": seed}) if record_stream else None
+
+        def on_step(sc) -> None:
+            frame = source.poll(sc.time)
+            if frame is None:
+                return
+            t0 = time.perf_counter()
+            learner.step(frame)
+            timings.model += time.perf_counter() - t0
+            if recorder is not None:
+                recorder.add(frame)
+
+        initial = world_state(scene)
+        xy = np.array([initial.cups[c.name].position[:2] for c in sorted(scene.cups, key=lambda c: c.index)])
+        plan = plan_demonstration(cfg.demo.strategy, initial, cfg.demo)
+        demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step)
+        t0 = time.perf_counter()
+        learned = learner.result(retrieval)
+        timings.model += time.perf_counter() - t0
+        if recorder is not None:
+            recorder.save(record_stream)
+    finally:
+        scene.close()
+    return learned, demo, xy
+
+
+def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble: bool,
+            timings: Timings, keep_frames: bool = False) -> EpisodeResult:
+    """Phase 2: the child imitates what it learned in a fresh world with the cups in its reach."""
+    from .imitation.act import Executor
+    from .imitation.layout import child_layout
+    from .imitation.perception import Perception
+    from .model.retrieval import Retrieval
+    from .vision import source_from_scene
+    from .vision.errors import VisionError
+    from .world.scene import build_scene
+    from .world.state import world_state
+
+    rcfg, icfg = sections(cfg)
+    world = dataclasses.replace(cfg.world, seed=seed)
+    xy = child_layout(world, icfg, demo_xy, rescramble, seed)
+    scene = build_scene(world, cup_positions=xy)
+    res = EpisodeResult(model, seed, world.n_cups, rescramble, True, learned)
+    t_start = scene.time
+    try:
+        source = source_from_scene(scene, cfg.camera, scene.dt)
+        _instrument(scene, source, timings)
+        perception = Perception(learned.memory, cfg.model, learned.structure.weights, cfg.camera.max_size,
+                                cfg.camera.workspace_min, cfg.camera.workspace_max)
+        retrieval = Retrieval(learned.goals, learned.memory.cups(), model, rcfg, seed)
+        state = {"busy": False, "pending": None}
+        executor: Executor | None = None
+
+        def on_step(sc) -> None:
+            try:
+                frame = source.poll(sc.time)
+            except VisionError as exc:  # the eye's clearance probe refused this frame: it is lost
+                res.lost_frames += 1
+                res.vision_errors.append(str(exc))
+                return
+            if frame is None:
+                return
+            t0 = time.perf_counter()
+            perception.update(frame)
+            pc = perception.percept(sc.time, executor.hands(), executor.held, executor.shaped)
+            cmd = retrieval.tick(pc, busy=state["busy"] or state["pending"] is not None)
+            if cmd is not None:
+                state["pending"] = cmd
+            timings.model += time.perf_counter() - t0
+            if keep_frames:
+                res.frames.append(frame)
+
+        executor = Executor(scene, icfg, cfg.control, [on_step])
+        area = xy.mean(axis=0)
+        executor.look_at(np.array([area[0], area[1], scene.table_top_z]))
+        executor.servo.hold(SETTLE_TIME)
+        memory: dict = {}
+        acts_begun = 0
+        before, hand_xy = None, None
+        while not retrieval.finished and acts_begun <= icfg.max_acts:
+            cmd = state["pending"]
+            if cmd is None:
+                executor.servo.hold(executor.servo.dt)
+                continue
+            state["pending"], state["busy"] = None, True
+            if cmd.action == "shape":
+                acts_begun += 1
+                before = world_state(scene)
+                hand_xy = executor.hands()[cmd.hand][:2]
+            ok, prims = executor.execute(cmd, perception, memory)
+            state["busy"] = False
+            res.commands.append((cmd, ok, prims))
+            if cmd.action == "carry":
+                after = world_state(scene)
+                act = classify_act(before, after) if before is not None else None
+                if act is not None:
+                    res.acts.append(with_criteria(act, before, cmd.hand, hand_xy, CHILD_LEFT_SIGN))
+                res.states.append(after)
+            if not ok:
+                retrieval.failed()
+        res.final = world_state(scene)
+        names = [c.name for c in sorted(scene.cups, key=lambda c: c.index)]
+        upright = all(c.tilt < np.radians(20) for c in res.final.cups.values())
+        res.complete = bool(upright and res.final.chain_in_order(names))
+        res.counts = summarise(res.acts)
+        res.retrieval_log = retrieval.log
+        res.imitation_time = scene.time - t_start
+    finally:
+        scene.close()
+    return res
+
+
+def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool = False,
+                keep_frames: bool = False, record_stream: str | None = None) -> EpisodeResult:
+    """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``."""
+    rcfg, _ = sections(cfg)
+    model = model or rcfg.model
+    if model not in MODELS:
+        raise ConfigError(f"unknown retrieval model {model!r}: allowed {', '.join(MODELS)}")
+    timings = Timings()
+    wall0 = time.perf_counter()
+    learned, demo, xy = demonstrate_and_learn(cfg, seed, timings, record_stream)
+    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames)
+    res.demo_ok = bool(demo.outcome.matches)
+    res.demo_time = float(demo.duration)
+    timings.total = time.perf_counter() - wall0
+    res.timings = timings
+    return res

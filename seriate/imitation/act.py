@@ -1,0 +1,147 @@
+"""The child's arm carrying out retrieval commands (the paper's motor servo, sections 4 and 5).
+
+A command gives the target and recipient cups; their coordinates are taken from what the
+child's camera shows now (``Perception.cup_geometry``: the perceived centre and extents), and
+the child's arm executes the command through the motion primitives of
+``seriate.control.primitives`` under position control in the physics simulation:
+
+- ``shape``: reach above the target cup and turn the hand (the wrist rotation of a grasp);
+- ``grasp``: descend to the perceived rim and close the grasp. Whether a grasp closes is the
+  world's verdict, not the child's: only if the palm is really at the cup's rim (within its rim
+  radius plus ``grasp_reach``) does the physics fix the cup to the hand;
+- ``carry``: lift above every cup, carry over the recipient, lower until the carried cup meets
+  something, release, let it settle, withdraw the hand.
+
+The executor keeps the child's proprioception: which cup each hand grips, whether it is shaped.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ..control import primitives as prim
+from ..control.config import ControlConfig
+from .config import ImitationConfig
+
+ACTOR = "child"
+FLOOR = 0.0025  # [m] a cup's floor top above its underside (cups share it; robots.cups)
+CONTROL_STEPS = 4  # physics steps per control step (60 Hz at 240 Hz)
+
+
+class Executor:
+    def __init__(self, scene, cfg: ImitationConfig, control: ControlConfig | None = None,
+                 on_step: list[Callable] | None = None):
+        self.scene, self.cfg = scene, cfg
+        self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, CONTROL_STEPS, on_step)
+        self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
+        self.shaped = {"left": False, "right": False}
+        self.look: np.ndarray | None = None
+        self.servo.gaze = lambda: self.look
+
+    def hands(self) -> dict[str, np.ndarray]:
+        """Palm positions [m] (proprioception: the commanded configuration)."""
+        return {s: self.servo.palm_reference(s)[0] for s in ("left", "right")}
+
+    def look_at(self, point) -> None:
+        p = np.asarray(point, float)
+        if np.all(np.isfinite(p)):
+            self.look = p
+
+    def execute(self, cmd, perception, geometry_memory: dict) -> tuple[bool, list[str]]:
+        """Carry out ``cmd``; (done, the primitives' reports)."""
+        c, side = self.cfg, cmd.hand
+        done: list[str] = []
+
+        def run(r: prim.PrimitiveResult) -> bool:
+            done.append(str(r))
+            return r.ok
+
+        centre, radius, height = perception.cup_geometry(cmd.target, geometry_memory)
+        if not np.all(np.isfinite(centre)):
+            return False, ["target not in view"]
+        top = centre[2] + height / 2
+        self.look_at(centre)
+        grasp_pt = np.array([centre[0], centre[1], top + c.grasp_height])
+        if cmd.action == "shape":
+            ok = run(prim.reach(self.servo, side, grasp_pt + [0, 0, c.approach_height], c.move_duration,
+                                c.reach_tolerance, c.segment_timeout))
+            heading = self.servo.heading(side, centre)
+            run(prim.shape_hand(self.servo, side, prim.palm_down(heading), c.hand_duration,
+                                c.reach_tolerance, c.segment_timeout))  # best effort, as the caretaker's
+            self.shaped[side] = ok
+            return ok, done
+        if cmd.action == "grasp":
+            ok = run(prim.reach(self.servo, side, grasp_pt, c.hand_duration, c.reach_tolerance, c.segment_timeout))
+            cup = self.scene.cup(perception.seen_id(cmd.target))
+            if not (ok and self._palm_at_rim(side, cup)):
+                done.append("grasp: the hand is not at the cup")
+                self.shaped[side] = False
+                return False, done
+            ok = run(prim.grasp(self.servo, side, cup, self.servo.palm_measured(side)[0], c.grasp_reach))
+            if ok:
+                self.held[side] = cmd.target
+            return ok, done
+        return self._carry(cmd, perception, geometry_memory, done)
+
+    def _palm_at_rim(self, side: str, cup) -> bool:
+        """The physics: is the palm at the cup's rim, so that a grasp can close?"""
+        pos, orn = self.scene.cup_pose(cup)
+        R = np.array(__import__("pybullet").getMatrixFromQuaternion(orn)).reshape(3, 3)
+        rim = pos + R[:, 2] * cup.spec.height
+        palm, _ = self.servo.palm_measured(side)
+        return float(np.linalg.norm(palm - rim)) <= cup.spec.rim_radius + self.cfg.grasp_reach
+
+    def _carry(self, cmd, perception, memory, done) -> tuple[bool, list[str]]:
+        c, side, servo = self.cfg, cmd.hand, self.servo
+        if self.held.get(side) != cmd.target:
+            return False, done + ["carry: the hand holds nothing"]
+        cup = self.scene.cup(perception.seen_id(cmd.target))
+        r_centre, r_radius, r_height = perception.cup_geometry(cmd.recipient, memory)
+        if not np.all(np.isfinite(r_centre)):  # never seen: put the cup back down where it is
+            here, _ = self.scene.cup_pose(cup)
+            r_centre, r_height = np.array([here[0], here[1], here[2]]), 0.0
+            done.append("recipient not in view: the cup is put down")
+            ok_recipient = False
+        else:
+            ok_recipient = True
+        self.look_at(r_centre)
+        geo = perception.geometry()
+        vis = np.asarray(perception.frame.visible, bool) & np.array([k == "cup" for k in perception.frame.kinds])
+        tops = geo.centre[vis, 2] + geo.height[vis] / 2
+        held_pos, _ = self.scene.cup_pose(cup)  # where the held cup is: the arm's own grip (proprioception)
+        carry_z = max(float(np.max(tops)) if tops.size else r_centre[2], held_pos[2]) + c.carry_clearance
+        bottom = r_centre[2] - r_height / 2
+        seat = np.array([r_centre[0], r_centre[1], bottom + FLOOR + c.release_clearance])
+        inside = tuple(self.scene.cup(perception.seen_id(k)) for k in self._unit(cmd.target, perception))
+        ok = (run_all(done, prim.carry(servo, side, np.array([held_pos[0], held_pos[1], carry_z]), c.hand_duration,
+                                       c.reach_tolerance, c.segment_timeout, "lift"))
+              and run_all(done, prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
+                                           c.reach_tolerance, c.segment_timeout))
+              and run_all(done, prim.carry(servo, side, seat, c.hand_duration, c.reach_tolerance,
+                                           c.segment_timeout, "lower", stop_on_contact=True, carrying=inside)))
+        run_all(done, prim.release(servo, side))
+        self.held[side] = None
+        self.shaped[side] = False
+        servo.hold(c.release_settle)
+        palm, _ = servo.palm_reference(side)
+        run_all(done, prim.reach(servo, side, palm + np.array([0.0, 0.0, c.approach_height]), c.hand_duration,
+                                 c.reach_tolerance, c.segment_timeout))
+        return ok and ok_recipient, done
+
+    @staticmethod
+    def _unit(target: str, perception) -> list[str]:
+        """Learned cups the child believes are inside the target (its perceived structure)."""
+        pc = perception.last_percept
+        if pc is None:
+            return []
+        return [k for k in pc.tree(target) if k != target]
+
+
+def run_all(done: list[str], r: prim.PrimitiveResult) -> bool:
+    done.append(str(r))
+    return r.ok
+
+
+__all__ = ["Executor", "ACTOR"]

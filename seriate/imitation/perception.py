@@ -1,0 +1,201 @@
+"""What the child perceives while it imitates, from its own camera's FeatureFrames only.
+
+- Objects are matched to what the child learned by their features: each learned cup keeps the
+  mean of its colour, size and shape units over the frames of the demonstration in which it was
+  visible (a :class:`Signature`); at the start of imitation each cup in view is assigned to the
+  learned cup it resembles most (an optimal assignment on the feature distance). Positions are
+  never carried over (section 6.2: generalisation over position), so a rescrambled array is
+  found as well as the demonstrated one.
+- Object recognition (``seriate.model.recognition``) runs on the frames and tracks a cup that
+  vanishes inside another (it moves with its container). The perceived nesting forest: a hidden
+  cup is inside the cup it vanished into; of two visible cups that overlap in the image plane
+  (centres closer than ``OVERLAP`` of the larger one's radius) the higher one stands on the
+  lower when their centres differ in height by more than ``ON_HEIGHT``, else the smaller is
+  inside the larger.
+- Saliency (``seriate.model.attention``) gives the bottom-up saliency of each cup now.
+- The child's own hand state (which cup it grips, whether the hand is shaped, the palm position)
+  is its proprioception, passed in by the executor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ..model.attention import Attention
+from ..model.config import ModelConfig
+from ..model.recognition import OUTSIDE, ObjectRecognition
+from ..model.retrieval import Percept
+from ..model.units import COLOUR, LOCATION, SHAPE, SIZE
+
+OVERLAP = 0.8  # share of the larger cup's radius within which two cups' centres overlap
+ON_HEIGHT = 0.02  # [m] a cup this much higher than an overlapping one stands on it
+_SIG_ROWS = (COLOUR, SIZE, SHAPE)
+
+
+def signature(units: np.ndarray) -> np.ndarray:
+    """(n, 9) colour, size and shape units of each object (rows of FeatureFrame.units)."""
+    return units[:, _SIG_ROWS, :].reshape(units.shape[0], -1)
+
+
+class SignatureMemory:
+    """Running mean of each object's signature over the frames in which it is visible."""
+
+    def __init__(self, object_ids, kinds):
+        self.object_ids, self.kinds = tuple(object_ids), tuple(kinds)
+        n = len(self.object_ids)
+        self.sum = np.zeros((n, 3 * len(_SIG_ROWS)))
+        self.count = np.zeros(n)
+        self.size = np.zeros(n)  # mean size units (extent), for the order within a structure
+
+    def add(self, frame) -> None:
+        vis = np.asarray(frame.visible, bool)
+        self.sum[vis] += signature(frame.units)[vis]
+        self.count[vis] += 1
+        self.size = np.where(vis, self.size + (frame.units[:, SIZE].mean(axis=1) - self.size) / np.maximum(self.count, 1),
+                             self.size)
+
+    def mean(self) -> np.ndarray:
+        return self.sum / np.maximum(self.count, 1)[:, None]
+
+    def cups(self) -> list[str]:
+        return [o for o, k, c in zip(self.object_ids, self.kinds, self.count) if k == "cup" and c > 0]
+
+    def sizes(self) -> dict[str, float]:
+        return {o: float(s) for o, s in zip(self.object_ids, self.size)}
+
+
+def match(learned: dict[str, np.ndarray], seen: dict[str, np.ndarray]) -> dict[str, str]:
+    """learned id -> seen id, the assignment of least total feature distance."""
+    a, b = list(learned), list(seen)
+    if not a or not b:
+        return {}
+    cost = np.array([[float(np.linalg.norm(learned[x] - seen[y])) for y in b] for x in a])
+    rows, cols = linear_sum_assignment(cost)
+    return {a[r]: b[c] for r, c in zip(rows, cols)}
+
+
+@dataclass
+class _Geometry:
+    centre: np.ndarray  # (n, 3) [m]
+    radius: np.ndarray  # (n,) [m] horizontal half-extent
+    height: np.ndarray  # (n,) [m]
+
+
+class Perception:
+    """FeatureFrames of the child's camera -> Percepts over the learned cups."""
+
+    def __init__(self, memory: SignatureMemory, model_cfg: ModelConfig, weights, max_size: float,
+                 workspace_min, workspace_max):
+        self.memory = memory
+        self.learned = memory.cups()
+        self.cfg = model_cfg
+        self.weights = weights
+        self.max_size = float(max_size)  # [m] extent of size unit 1 (the camera's normalisation)
+        self.ws_min, self.ws_max = np.asarray(workspace_min, float), np.asarray(workspace_max, float)
+        self.binding: dict[str, str] = {}
+        self.recognition: ObjectRecognition | None = None
+        self.attention: Attention | None = None
+        self.frame = None
+        self.ids: tuple[str, ...] = ()
+        self.saliency = None
+        self.last_percept: Percept | None = None
+        self.last_seen: dict[str, np.ndarray] = {}  # learned id -> last perceived centre [m]
+
+    def bind(self, frame) -> dict[str, str]:
+        """Match the learned cups to the cups in view by their features (call with all in view)."""
+        mem = self.memory.mean()
+        learned = {o: mem[self.memory.object_ids.index(o)] for o in self.learned}
+        sig = signature(frame.units)
+        seen = {o: sig[i] for i, (o, k) in enumerate(zip(frame.object_ids, frame.kinds))
+                if k == "cup" and frame.visible[i]}
+        self.binding = match(learned, seen)
+        return self.binding
+
+    def update(self, frame) -> None:
+        if self.recognition is None:
+            self.ids = tuple(frame.object_ids)
+            self.recognition = ObjectRecognition(self.cfg.recognition, tuple(frame.kinds))
+            self.attention = Attention(self.cfg.attention, self.weights, len(self.ids))
+            if not self.binding:
+                self.bind(frame)
+        self.rec = self.recognition.step(frame)
+        self.saliency = self.attention.step(frame).V_SA
+        self.frame = frame
+        for lid, sid in self.binding.items():
+            c = self.rec.position[self.ids.index(sid)]
+            if np.all(np.isfinite(c)):
+                self.last_seen[lid] = np.asarray(c, float).copy()
+
+    # -- geometry as seen -------------------------------------------------------------------------
+    def geometry(self) -> _Geometry:
+        f = self.frame
+        ext = f.units[:, SIZE, :] * self.max_size
+        return _Geometry(np.asarray(self.rec.position, float), 0.5 * np.maximum(ext[:, 0], ext[:, 1]), ext[:, 2])
+
+    def seen_id(self, learned_id: str) -> str:
+        return self.binding.get(learned_id, learned_id)
+
+    def cup_geometry(self, learned_id: str, memory_height: dict[str, tuple[float, float]]) -> tuple[np.ndarray, float, float]:
+        """Perceived centre [m], radius and height [m] of a learned cup (a hidden one: where its
+        container is); radius and height of a cup not in view now: as last seen (memory_height)."""
+        i = self.ids.index(self.seen_id(learned_id))
+        g = self.geometry()
+        if self.frame.visible[i]:
+            memory_height[learned_id] = (float(g.radius[i]), float(g.height[i]))
+        r, h = memory_height.get(learned_id, (float(g.radius[i]), float(g.height[i])))
+        centre = g.centre[i]
+        if np.all(np.isfinite(centre)):
+            self.last_seen[learned_id] = centre.copy()
+        else:  # out of view now (occluded by the arm, say): where it was last seen
+            centre = self.last_seen.get(learned_id, centre)
+        return centre, r, h
+
+    def percept(self, t: float, hands: dict[str, np.ndarray], held: dict[str, str | None],
+                shaped: dict[str, bool]) -> Percept:
+        f, rec = self.frame, self.rec
+        g = self.geometry()
+        inv = {v: k for k, v in self.binding.items()}
+        idx = {lid: self.ids.index(sid) for lid, sid in self.binding.items()}
+        parent: dict[str, str | None] = {c: None for c in self.binding}
+        vis = {c: bool(f.visible[i]) for c, i in idx.items()}
+        for c, i in idx.items():
+            if not vis[c]:
+                k = int(rec.inside[i])
+                if k != OUTSIDE and self.ids[k] in inv:
+                    parent[c] = inv[self.ids[k]]
+        shown = [c for c in idx if vis[c] and np.all(np.isfinite(g.centre[idx[c]]))]
+        for a in shown:
+            ia = idx[a]
+            best, best_key = None, None
+            for b in shown:
+                ib = idx[b]
+                if a == b:
+                    continue
+                r = max(g.radius[ia], g.radius[ib])
+                if np.linalg.norm(g.centre[ia, :2] - g.centre[ib, :2]) >= OVERLAP * r:
+                    continue
+                dz = g.centre[ia, 2] - g.centre[ib, 2]
+                on = dz > ON_HEIGHT
+                inside = abs(dz) <= ON_HEIGHT and g.radius[ia] < g.radius[ib]
+                if on or inside:
+                    key = g.radius[ib]  # the smallest container / support
+                    if best is None or key < best_key:
+                        best, best_key = b, key
+            if best is not None:
+                parent[a] = best
+        # a cup held by the hand stands on nothing
+        for c in held.values():
+            if c is not None:
+                parent[c] = None
+        pos = {c: (np.asarray(rec.position[i], float) if np.all(np.isfinite(rec.position[i]))
+                   else self.last_seen.get(c, np.full(3, np.nan))) for c, i in idx.items()}
+        sal = {c: float(self.saliency[i]) for c, i in idx.items()}
+        self.last_percept = Percept(t, parent, vis, pos, {s: np.asarray(p, float) for s, p in hands.items()},
+                                    dict(held), dict(shaped), sal)
+        return self.last_percept
+
+
+__all__ = ["Perception", "SignatureMemory", "match", "signature"]

@@ -163,6 +163,9 @@ def test_bad_resolution_is_refused(scene, w, h):
     eye = scene.eyes[0]
     with pytest.raises(VisionError, match="resolution"):
         EyeCamera(scene.client, eye.body_id, eye.link_index, eye.name, cfg)
+    for source in (CameraSource, GroundTruthSource):
+        with pytest.raises(VisionError, match="resolution"):
+            source(scene.watch(), cfg, DT)
 
 
 def test_frame_rate_above_simulation_rate_is_refused(scene):

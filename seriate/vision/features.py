@@ -1,11 +1,12 @@
-"""Feature channels from one eye's image: pure numpy, vectorised over the segmentation labels.
+"""Feature channels from the eyes' images: pure numpy, vectorised over the segmentation labels.
 
-``FeatureExtractor.measure`` turns the eyes' colour images, depth buffer and segmentation mask into per-object
-measurements (colour, 3D centre, extents, taper, silhouette moments, contact points of eq. 2),
-combining the eyes that see each object; ``encode_units`` maps a measurement to the external units of
-eq. 1 (six features x three components in [0, 1]); ``is_skin`` is the skin classifier. The
-choices are documented in docs/vision.md. No Python loop runs over objects or pixels: every
-per-object statistic is one ``np.add/maximum/minimum.reduceat`` over the pixels sorted by label.
+``FeatureExtractor.measure`` turns the eyes' colour images, depth buffers and segmentation
+masks into per-object measurements (colour, 3D centre, extents, taper, silhouette moments,
+contact points of eq. 2), combining the eyes that see each object; ``encode_units`` maps a
+measurement to the external units of eq. 1 (six features x three components in [0, 1]);
+``is_skin`` is the skin classifier. The choices are documented in docs/vision.md. No Python
+loop runs over objects or pixels: every per-object statistic is one
+``np.add/maximum/minimum.reduceat`` over the pixels sorted by label.
 
 Labels: 0..n-1 are the watched objects, then extra groups: the first ``n_measured`` labels are
 measured (the objects; the caretaker's head, which only needs a pixel count), the others only
@@ -15,18 +16,18 @@ mark pixels for the embedding test (the robots' other links); ``n_labels`` = "an
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import math
-
 import numpy as np
+
+from .errors import VisionError
 
 N_CONTACTS = 6  # eq. 2: N = 6 contact points on the object's outline
 _CONTACT_ANGLES = np.deg2rad(np.arange(N_CONTACTS) * 60.0)  # image directions, y up [rad]
 _CONTACT_DIRS = np.stack([np.cos(_CONTACT_ANGLES), np.sin(_CONTACT_ANGLES)], axis=1)  # (6, 2)
 _PREV, _NEXT = [5, 0, 1, 2, 3, 4], [1, 2, 3, 4, 5, 0]  # neighbouring contact directions
 _CONTACT_MARGIN = 1.5  # [px] beyond the outline's support line: always outside the silhouette
-Z_UP = np.array([0.0, 0.0, 1.0])
 
 
 class SegLut:
@@ -42,7 +43,7 @@ class SegLut:
         self.n_measured = self.n_labels if n_measured is None else n_measured
         pairs = [(b, lk, i) for i, g in enumerate(groups) for (b, lk) in g]
         if any(lk + 1 >= self.LINKS for _, lk, _ in pairs):
-            raise ValueError(f"link indices must be below {self.LINKS - 1}")
+            raise VisionError(f"watched link indices must be below {self.LINKS - 1} (a robot with more links?)")
         n_body = max([b for b, _, _ in pairs], default=0) + 1
         # row = body, column = link + 1; one extra entry at the end: "other" (background too)
         self.flat = np.full(n_body * self.LINKS + 1, self.n_labels, dtype=np.int16)
@@ -57,15 +58,12 @@ class SegLut:
 
 @dataclass(frozen=True)
 class Rays:
-    """Per-pixel camera-frame ray factors: point = depth * (forward + ax * right + ay * up)."""
+    """Per pixel (H*W rows) ``table`` = (1, ax, ay, col, yup): the camera-frame point is
+    depth * (forward + ax right + ay up); (col, yup) the pixel's column and minus its row."""
 
     width: int
     height: int
-    ax: np.ndarray  # (H*W,)
-    ay: np.ndarray  # (H*W,)
-    col: np.ndarray  # (H*W,) pixel column
-    yup: np.ndarray  # (H*W,) minus the pixel row (image y axis up)
-    table: np.ndarray  # (H*W, 5) (1, ax, ay, col, yup): camera-frame ray over depth, pixel
+    table: np.ndarray  # (H*W, 5)
 
     @classmethod
     def make(cls, width: int, height: int, fov_deg: float) -> "Rays":
@@ -76,9 +74,8 @@ class Rays:
         # (measured: unprojected planes then match to micrometres; pixel centres do not).
         ax = ((2.0 * cols / width) - 1.0) * tx
         ay = (1.0 - 2.0 * (rows + 1.0) / height) * ty
-        ax, ay = ax.ravel(), ay.ravel()
-        col, yup = cols.ravel().astype(float), -rows.ravel().astype(float)
-        return cls(width, height, ax, ay, col, yup, np.column_stack([np.ones_like(ax), ax, ay, col, yup]))
+        table = np.column_stack([np.ones(ax.size), ax.ravel(), ay.ravel(), cols.ravel(), -rows.ravel()])
+        return cls(width, height, table.astype(float))
 
 
 def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
@@ -116,7 +113,7 @@ def silhouette_shape(area, mu20, mu11, mu02, h) -> tuple[np.ndarray, np.ndarray,
     a = mu20 - mu02
     b = 2.0 * mu11
     rad = np.sqrt(a * a + b * b)
-    inv = 2.0 / (mu20 + mu02 + rad + 1e-300)  # 1 / lambda1 (0 moments: orientation 0)
+    inv = 2.0 / (mu20 + mu02 + rad + 1e-300)  # 1 / lambda1; all-zero moments give orient 0
     orient = np.stack([a * inv, b * inv], axis=-1)
     elongation = np.minimum(rad * inv, 1.0)
     edge = (h[:, _PREV] + h[:, _NEXT] - h) * (2.0 / np.sqrt(3.0))  # hexagon sides

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from .camera import check_frame_rate
+from .camera import check_frame_rate, check_resolution
 from .config import CameraConfig
 from .features import encode_units, is_skin
 from .frame import FeatureFrame
@@ -44,6 +44,7 @@ class FrameSource(ABC):
     label = "camera"
 
     def __init__(self, watch: Watch, cfg: CameraConfig, time_step: float):
+        check_resolution(cfg.width, cfg.height)
         check_frame_rate(cfg.fps, time_step)
         self.watch, self.cfg, self.time_step = watch, cfg, time_step
         self.client = watch.client

@@ -264,18 +264,34 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
 
 
 def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool = False,
-                keep_frames: bool = False, record_stream: str | None = None) -> EpisodeResult:
-    """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``."""
+                keep_frames: bool = False, record_stream: str | None = None,
+                cache: dict | None = None, stream: str | None = None) -> EpisodeResult:
+    """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``.
+
+    cache: a dict in which the demonstration phase of this seed is kept (and found), so that
+    several models imitate the same demonstration; its timings then count once.
+    stream: a recorded FeatureFrame stream (``seriate.vision.stream``) to learn from instead of
+    watching a live demonstration (DataFileError if it is missing or truncated)."""
     rcfg, _ = sections(cfg)
     model = model or rcfg.model
     if model not in MODELS:
         raise ConfigError(f"unknown retrieval model {model!r}: allowed {', '.join(MODELS)}")
     timings = Timings()
     wall0 = time.perf_counter()
-    learned, demo, xy = demonstrate_and_learn(cfg, seed, timings, record_stream)
+    if stream is not None:  # learn from a recorded FeatureFrame stream; the cups come rescrambled
+        from .imitation.learning import learn_from_stream
+
+        learned, demo, xy = learn_from_stream(stream, cfg.model, rcfg), None, None
+        rescramble = True
+    elif cache is not None and cache.get("learned_seed") == seed:
+        learned, demo, xy = cache["learned"]
+    else:
+        learned, demo, xy = demonstrate_and_learn(cfg, seed, timings, record_stream)
+        if cache is not None:
+            cache["learned_seed"], cache["learned"] = seed, (learned, demo, xy)
     res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames)
-    res.demo_ok = bool(demo.outcome.matches)
-    res.demo_time = float(demo.duration)
+    res.demo_ok = bool(demo.outcome.matches) if demo is not None else True
+    res.demo_time = float(demo.duration) if demo is not None else 0.0
     timings.total = time.perf_counter() - wall0
     res.timings = timings
     return res

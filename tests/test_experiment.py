@@ -55,7 +55,8 @@ def test_rows_appended_and_resumed(tmp_path):
     assert "6/6" in err.getvalue()
     with path.open() as fh:
         on_disk = list(csv.DictReader(fh))
-    assert [(r["model"], r["seed"]) for r in on_disk] == [(m, str(s)) for m in ("forward", "mcs") for s in (0, 1, 2)]
+    # a seed's models run together (they share its demonstration)
+    assert [(r["model"], r["seed"]) for r in on_disk] == [(m, str(s)) for s in (0, 1, 2) for m in ("forward", "mcs")]
     # resume: nothing new to do for the same seeds; new seeds only run the missing pairs
     calls.clear()
     rows = ex.run_experiment(lambda m, s: small_episode(m, s, calls=calls), ("forward", "mcs"),

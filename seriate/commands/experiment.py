@@ -139,7 +139,7 @@ def run_experiment(episode: EpisodeFn, models: Iterable[str], seeds: list[int], 
     """Run ``episode(model, seed)`` for every pair not yet in ``csv_path``; return all rows."""
     rows = read_rows(csv_path)
     have = {(r["model"], int(r["seed"])) for r in rows}
-    todo = [(m, s) for m in models for s in seeds if (m, s) not in have]
+    todo = [(m, s) for s in seeds for m in models if (m, s) not in have]  # a seed's models together
     bar = Progress(len(todo), stream)
     writer = RowWriter(csv_path)
     try:
@@ -196,6 +196,9 @@ def add_arguments(parser) -> None:
                         help="hand the cups back in a new scrambled array before the child imitates")
     parser.add_argument("--source", default=None, choices=("camera", "ground_truth"),
                         help="the child's frame source (default camera)")
+    parser.add_argument("--stream", default=None, metavar="FILE",
+                        help="learn from this recorded FeatureFrame stream (.npz) instead of a live "
+                             "demonstration; the cups are then handed over rescrambled")
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="run folder (default runs/experiment-<timestamp>/); re-use it to resume")
@@ -207,12 +210,28 @@ def run(args) -> int:
     models = parse_models(args.models)
     k = check_k(args.episodes)
     from ..episode import run_episode
+
+    if args.stream is not None:
+        from ..vision.stream import read_meta
+
+        read_meta(args.stream)  # a missing or truncated file: DataFileError before any episode
     cfg = load_config(args.config, {"world.n_cups": args.cups, "camera.source": args.source})
     folder = Path(args.out) if args.out else Path("runs") / time.strftime("experiment-%Y%m%d-%H%M%S")
     seeds = list(range(args.seed_base, args.seed_base + k))
 
+    cache: dict = {}
+
     def episode(model: str, seed: int) -> dict:
-        return run_episode(cfg, model, seed, rescramble=args.rescramble).row()
+        # the demonstration and what the child learned from it are shared by a seed's models
+        if cache.get("seed") != seed:
+            cache.clear()
+            cache["seed"] = seed
+        try:
+            return run_episode(cfg, model, seed, rescramble=args.rescramble, cache=cache,
+                               stream=args.stream).row()
+        except SeriateError as exc:  # one episode's failure (a layout, a solver) is a row, not the end
+            return {"model": model, "seed": seed, "n_cups": cfg.world.n_cups, "rescramble": args.rescramble,
+                    "complete": False, "acts": 0, "error": str(exc)[:300]}
 
     rows = run_experiment(episode, models, seeds, folder / CSV_FILE)
     text = tables([r for r in rows if int(r["seed"]) in set(seeds)], models)

@@ -53,11 +53,11 @@ def _push_apart(xy: np.ndarray, r: np.ndarray, gap: float, box) -> np.ndarray:
     return xy
 
 
-def child_layout(world: WorldConfig, icfg: ImitationConfig, demo_xy: np.ndarray, rescramble: bool = False,
+def child_layout(world: WorldConfig, icfg: ImitationConfig, demo_xy: np.ndarray | None, rescramble: bool = False,
                  seed: int = 0) -> np.ndarray:
     """(n_cups, 2) cup centres [m] in the child's area (LayoutError if they cannot fit)."""
     area_cfg = child_area_config(world, icfg)
-    if rescramble:
+    if rescramble or demo_xy is None:
         return random_layout(area_cfg, seed + RESCRAMBLE_SEED)
     sx0, sx1, sy0, sy1 = cups_area(world)
     cx0, cx1, cy0, cy1 = cups_area(area_cfg)

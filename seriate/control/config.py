@@ -9,7 +9,7 @@ from ..configbase import param
 
 @dataclass
 class ControlConfig:
-    solver: str = param("dls", choices=("dls", "qp"), doc="kinematic solver behind the motion primitives")
+    solver: str = param("qp", choices=("dls", "qp"), doc="kinematic solver behind the motion primitives")
     qp_backend: str = param("osqp", choices=("osqp", "daqp", "proxqp"), doc="QP solver used by the qp controller")
     damping: float = param(
         1e-6, lo=0.0, hi=10.0, unit="cost^2",

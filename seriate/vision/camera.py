@@ -76,7 +76,10 @@ class EyeCamera:
         self.aspect = cfg.width / cfg.height
         ty = np.tan(np.deg2rad(cfg.fov) / 2.0)
         self.cos_view = 1.0 / np.sqrt(1.0 + ty**2 * (1.0 + self.aspect**2))  # frustum corner angle
-        self._probe = p.createCollisionShape(p.GEOM_SPHERE, radius=cfg.near_clearance, physicsClientId=client)
+        self._probe = (  # a sphere of radius near_clearance, queried at the eye
+            p.createCollisionShape(p.GEOM_SPHERE, radius=cfg.near_clearance, physicsClientId=client)
+            if self.probe_bodies else -1
+        )
         self.projection = p.computeProjectionMatrixFOV(
             cfg.fov, self.aspect, cfg.near, cfg.far, physicsClientId=client
         )
@@ -135,7 +138,7 @@ class EyeCamera:
                 dist = float(np.linalg.norm(v))
                 if pt[8] < -c:  # penetration deeper than the probe's radius: the eye is inside
                     self._refuse(eye, (body, pt[4]), 0.0, "around the eye: the eye is inside it")
-                if v @ forward > self.cos_view * dist:
+                if v @ forward >= self.cos_view * dist:  # in the view cone (or at the eye)
                     self._refuse(eye, (body, pt[4]), dist, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
 
     def _refuse(self, eye: np.ndarray, hit, dist: float, what: str) -> None:

@@ -64,10 +64,11 @@ def test_standard_layout_seriation_of_eight_cups():
 
 
 def test_the_hand_holds_the_cup_it_carries_and_the_gaze_follows_it():
-    seen = {"held": set(), "gaze": []}
+    seen = {"held": set(), "ticks": 0}
 
     def watch(scene):
-        if scene.steps % 40 == 0:
+        seen["ticks"] += 1
+        if seen["ticks"] % 10 == 0:
             st = world_state(scene)
             if st.held["caretaker.left"] or st.held["caretaker.right"]:
                 seen["held"].add(st.held["caretaker.left"] or st.held["caretaker.right"])

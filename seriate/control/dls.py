@@ -14,6 +14,7 @@ at the closest reachable point. Cheaper than a QP (one n x n solve, n <= 16 here
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -24,9 +25,34 @@ from .base import KinematicSolver, StepResult, Targets
 from .config import ControlConfig
 from .limits import step_box
 from .robot_model import RobotModel
-from .tasks import gaze_task, orientation_task, position_task, rotation_angle
+from .tasks import orientation_task, position_task, rotation_angle
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _gaze(o: np.ndarray, R: np.ndarray, J6: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The gaze task of ``tasks.gaze_task`` (optical axis +X of ``R`` turned to the point ``g``),
+    written with explicit cross products: np.cross costs ~50 us a call, a third of a step."""
+    a = R[:, 0]
+    r = g - o
+    L = math.sqrt(float(r @ r))
+    if L < 1e-9:
+        return np.zeros(3), np.zeros((3, J6.shape[1]))
+    d = r / L
+    s = np.array([a[1] * d[2] - a[2] * d[1], a[2] * d[0] - a[0] * d[2], a[0] * d[1] - a[1] * d[0]])
+    sin_t = math.sqrt(float(s @ s))
+    cos_t = float(a @ d)
+    angle = math.atan2(sin_t, cos_t)
+    if sin_t > 1e-12:
+        e = s * (angle / sin_t)
+    elif cos_t < 0.0:  # pointing away: turn about an axis orthogonal to a
+        k = np.array([0.0, -a[2], a[1]]) if abs(a[0]) < 0.9 else np.array([a[2], 0.0, -a[0]])
+        e = k * (angle / math.sqrt(float(k @ k)))
+    else:
+        e = np.zeros(3)
+    d_hat = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+    J_rel = J6[3:] + (d_hat @ J6[:3]) / L
+    return e, J_rel - np.outer(a, a @ J_rel)
 
 
 class DLSSolver(KinematicSolver):
@@ -81,13 +107,21 @@ class DLSSolver(KinematicSolver):
         eyes = (eye_frames,) if isinstance(eye_frames, str) else tuple(eye_frames)
         self.eye_frames = eyes
         self._eye_ids = tuple(robot.frame_id(e) for e in eyes)
+        self._frames = ((self._hand_id,) if self._hand_id is not None else ()) + self._eye_ids
         self._lb, self._ub = np.empty(self.n), np.empty(self.n)
 
-    def _kinematics(self, q: np.ndarray, fid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position [m], rotation and 6 x n Jacobian (LOCAL_WORLD_ALIGNED) of frame ``fid``."""
-        J = pin.computeFrameJacobian(self._model, self._data, q, fid, _LWA)
-        M = self._data.oMf[fid]
-        return M.translation.copy(), M.rotation.copy(), J[:, self._iv]
+    def _kinematics(self, q: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Position [m], rotation and 6 x n Jacobian (LOCAL_WORLD_ALIGNED) of the task frames.
+
+        One pass of ``computeJointJacobians`` serves every frame (hand and eyes)."""
+        m, d = self._model, self._data
+        pin.computeJointJacobians(m, d, q)
+        out = {}
+        for fid in self._frames:
+            M = pin.updateFramePlacement(m, d, fid)
+            J = pin.getFrameJacobian(m, d, fid, _LWA)
+            out[fid] = (M.translation.copy(), M.rotation.copy(), J[:, self._iv])
+        return out
 
     def _check(self, q: np.ndarray, targets: Targets, dt: float) -> np.ndarray:
         q = np.asarray(q, dtype=float)
@@ -110,29 +144,37 @@ class DLSSolver(KinematicSolver):
 
     def _tasks(self, q: np.ndarray, targets: Targets) -> list[tuple[float, np.ndarray, np.ndarray]]:
         cfg, tasks = self.cfg, []
-        if self._hand_id is not None and (targets.hand_position is not None or targets.hand_rotation is not None):
-            p, R, J6 = self._kinematics(q, self._hand_id)
+        kin = self._kinematics(q)
+        if self._hand_id is not None:
+            p, R, J6 = kin[self._hand_id]
             if targets.hand_position is not None:
                 tasks.append((cfg.position_cost, *position_task(p, J6, targets.hand_position)))
             if targets.hand_rotation is not None:
                 tasks.append((cfg.orientation_cost, *orientation_task(R, J6, targets.hand_rotation)))
         if targets.gaze_point is not None:
             for fid in self._eye_ids:
-                tasks.append((cfg.gaze_cost, *gaze_task(*self._kinematics(q, fid), targets.gaze_point)[:2]))
+                tasks.append((cfg.gaze_cost, *_gaze(*kin[fid], targets.gaze_point)))
         return tasks
 
     def errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
         """Position [m], rotation [rad] and gaze [rad] errors at ``q`` (nan: task not active)."""
-        q = np.asarray(q, dtype=float)
+        m, d = self._model, self._data
+        pin.forwardKinematics(m, d, np.asarray(q, dtype=float))
         pe = re = ge = float("nan")
         if self._hand_id is not None and (targets.hand_position is not None or targets.hand_rotation is not None):
-            p, R, _ = self._kinematics(q, self._hand_id)
+            M = pin.updateFramePlacement(m, d, self._hand_id)
             if targets.hand_position is not None:
-                pe = float(np.linalg.norm(targets.hand_position - p))
+                pe = float(np.linalg.norm(targets.hand_position - M.translation))
             if targets.hand_rotation is not None:
-                re = rotation_angle(R, targets.hand_rotation)
+                re = rotation_angle(M.rotation, targets.hand_rotation)
         if targets.gaze_point is not None:
-            ge = max(gaze_task(*self._kinematics(q, e), targets.gaze_point)[2] for e in self._eye_ids)
+            ge = 0.0
+            for fid in self._eye_ids:
+                M = pin.updateFramePlacement(m, d, fid)
+                r = targets.gaze_point - M.translation
+                L = float(np.linalg.norm(r))
+                if L > 1e-9:
+                    ge = max(ge, math.acos(max(-1.0, min(1.0, float(M.rotation[:, 0] @ r) / L))))
         return pe, re, ge
 
     def step(self, q: np.ndarray, targets: Targets, dt: float) -> StepResult:

@@ -43,9 +43,9 @@ LEVEL = "level"  # rotation target: palm facing down, turning about the vertical
 
 def level(R: np.ndarray) -> np.ndarray:
     """``R`` turned by the smallest rotation that makes the palm (+X) face straight down."""
-    a, d = R[:, 0], np.array([0.0, 0.0, -1.0])
-    s = np.cross(a, d)
-    sin_t, cos_t = float(np.linalg.norm(s)), float(a @ d)
+    a = R[:, 0]
+    s = np.array([-a[1], a[0], 0.0])  # a x (0, 0, -1)
+    sin_t, cos_t = math.hypot(a[0], a[1]), -float(a[2])
     if sin_t < 1e-12:
         return R.copy() if cos_t > 0 else pin.exp3(np.array([math.pi, 0.0, 0.0])) @ R
     return pin.exp3(s / sin_t * math.atan2(sin_t, cos_t)) @ R

@@ -21,10 +21,13 @@ class WorldConfig:
     n_cups: int = param(5, lo=2, hi=8, doc="number of cups of graded sizes")
     layout: str = param("random", choices=LAYOUTS, doc="initial layout of the cups")
     seed: int = param(0, lo=0, hi=2**31 - 1, doc="seed of the random layout and of all noise")
-    time_step: float = param(1 / 240, lo=1e-4, hi=0.02, unit="s", doc="physics time step")
+    time_step: float = param(
+        1 / 120, lo=1e-4, hi=0.02, unit="s",
+        doc="physics time step (120 Hz nests every cup size reliably; benchmarks/README.md)",
+    )
     gravity: float = param(9.81, lo=0.0, hi=20.0, unit="m/s^2", doc="gravity magnitude")
     solver_iterations: int = param(
-        30, lo=5, hi=500, doc="constraint-solver iterations per physics step (PyBullet)"
+        20, lo=5, hi=500, doc="constraint-solver iterations per physics step (PyBullet)"
     )
     contact_breaking_threshold: float = param(
         0.002, lo=1e-4, hi=0.05, unit="m",
@@ -61,6 +64,12 @@ class WorldConfig:
     settle_time: float = param(
         0.25, lo=0.0, hi=5.0, unit="s", doc="physics time let run at build so that the cups come to rest"
     )
+    rest_speed: float = param(
+        0.003, lo=0.0, hi=1.0, unit="m/s", doc="a cup slower than this (every axis) is at rest and may sleep"
+    )
+    rest_spin: float = param(
+        0.03, lo=0.0, hi=10.0, unit="rad/s", doc="a cup turning slower than this is at rest and may sleep"
+    )
     motor_gain: float = param(
         0.2, lo=0.0, lo_open=True, hi=1.0, doc="position gain of the joint servos (PyBullet positionGain)"
     )
@@ -94,7 +103,10 @@ class DemoConfig:
         0.3, lo=0.0, hi=5.0, unit="s", doc="time let run after a release, before the next move"
     )
     control_steps: int = param(
-        4, lo=1, hi=100, doc="physics steps per control step (60 Hz control at 240 Hz physics)"
+        4, lo=1, hi=100, doc="physics steps per control step (30 Hz control at 120 Hz physics)"
+    )
+    sleep_every: int = param(
+        3, lo=1, hi=1000, doc="control steps between checks that put cups at rest to sleep"
     )
     approach_height: float = param(
         0.06, lo=0.0, hi=0.5, unit="m", doc="palm above the rim before descending to grasp"

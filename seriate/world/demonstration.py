@@ -171,6 +171,7 @@ def run_demonstration(scene, plan: DemoPlan, solver: str = "dls", demo: DemoConf
     """Execute ``plan`` with the caretaker; ``on_step(scene)`` after every control step."""
     demo = demo if demo is not None else DemoConfig()
     callbacks = ([log.record] if log is not None else []) + ([on_step] if on_step is not None else [])
+    callbacks.append(_sleeper(demo.sleep_every))
     servo = prim.MotorServo(scene, ACTOR, solver, control, demo.control_steps, callbacks)
     t0 = scene.time
     results = []
@@ -183,6 +184,17 @@ def run_demonstration(scene, plan: DemoPlan, solver: str = "dls", demo: DemoConf
     _rest(scene, servo, demo, plan)
     final = world_state(scene)
     return DemoResult(plan, results, final, judge(plan, results, final), scene.time - t0)
+
+
+def _sleeper(every: int) -> Callable:
+    """A step callback that lets the cups at rest sleep, every ``every`` control steps."""
+    count = [0]
+
+    def sleep(scene) -> None:
+        count[0] += 1
+        if count[0] % every == 0:
+            scene.sleep_resting()
+    return sleep
 
 
 def _gaze(servo, log, point_fn) -> None:
@@ -236,6 +248,7 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None) ->
         log.event("release", robot=ACTOR, hand=side, cup=move.target)
     before = state
     servo.hold(demo.release_settle)
+    scene.sleep_resting()
     after = world_state(scene)
     if log is not None:
         for c in after.cups:

@@ -198,7 +198,7 @@ class Scene:
         )
         p.changeConstraint(cid, maxForce=self.cfg.grasp_force, physicsClientId=self.client)
         self.grasps[(robot, side)] = (cup.name, cid)
-        self.wake()
+        self.wake(cup)
         return cid
 
     def release(self, robot: str, side: str) -> str | None:
@@ -207,14 +207,40 @@ class Scene:
         if held is None:
             return None
         p.removeConstraint(held[1], physicsClientId=self.client)
-        self.wake()
+        self.wake(self.cup(held[0]))
         return held[0]
 
-    def wake(self) -> None:
-        """Wake every cup (a grasp or release changes what rests on what)."""
+    def wake(self, cup: CupBody) -> None:
+        """Wake ``cup``: a sleeping cup is frozen until something moving touches it."""
+        p.changeDynamics(cup.body_id, -1, activationState=p.ACTIVATION_STATE_WAKE_UP,
+                         physicsClientId=self.client)
+
+    def sleep_resting(self) -> list[str]:
+        """Put the cups at rest to sleep now instead of after Bullet's 2 s: a resting nest of
+        compound cups then costs nothing until something moving touches it (which wakes it).
+        Only when every cup not held, and not in a pile touching a held cup, is at rest.
+        Returns the names of the cups put to sleep."""
+        c = self.client
+        bodies = {cup.body_id for cup in self.cups}
+        moving = {self.cup(name).body_id for name, _ in self.grasps.values()}
+        todo = list(moving)
+        while todo:  # the pile connected to a held cup moves with it
+            b = todo.pop()
+            for cp in p.getContactPoints(bodyA=b, physicsClientId=c):
+                if cp[2] in bodies and cp[2] not in moving:
+                    moving.add(cp[2])
+                    todo.append(cp[2])
+        rest = []
         for cup in self.cups:
-            p.changeDynamics(cup.body_id, -1, activationState=p.ACTIVATION_STATE_WAKE_UP,
-                             physicsClientId=self.client)
+            if cup.body_id in moving:
+                continue
+            v, w = p.getBaseVelocity(cup.body_id, physicsClientId=c)
+            if max(map(abs, v)) >= self.cfg.rest_speed or max(map(abs, w)) >= self.cfg.rest_spin:
+                return []
+            rest.append(cup)
+        for cup in rest:
+            p.changeDynamics(cup.body_id, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+        return [cup.name for cup in rest]
 
 
 # ---------------------------------------------------------------------------------------- build

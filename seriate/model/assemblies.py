@@ -42,7 +42,7 @@ from .units import F_mem, H_threshold
 
 SILENT, ACTIVE, SATISFIED, MAX_SATISFIED = 0, 1, 2, 3
 STATE_NAMES = ("silent", "active", "satisfied", "maximally satisfied")
-KINDS = ("visible", "shape", "grasp", "carry", "nest", "reach", "release", "contact", "move", "rotate", "change")
+KINDS = ("visible", "shape", "grasp", "carry", "nest", "reach", "release", "contact", "lower", "move", "rotate", "change")
 
 
 class CellAssemblies:

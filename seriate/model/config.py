@@ -106,7 +106,7 @@ class AssemblyConfig:
     theta_active: float = param(0.01, lo=0.0, hi=1.0, doc="a CA is active above this activity, silent below")
     location_radius: float = param(
         0.1, lo=0.0, lo_open=True, hi=2.0, unit="m",
-        doc="a CA not made by a motion event perceives only the focus within this distance of where it was made",
+        doc="a CA perceives its members only within this distance of where it was made (one CA per location and event, 6.2)",
     )
     satisfaction: str = param(
         "every_feature", choices=("every_feature", "feature_sum", "paper_sum"),

@@ -19,8 +19,9 @@ CA of those members (a movement that speeds up and slows down is one event, not 
 crossing). Its kind, from the event and the members (for reading only):
 nest (a cup vanished into another), grasp (a hand and a cup came together), contact (cups came
 together), release (objects parted), shape (rotation of a hand alone), reach (motion of a hand
-alone, or of a hand and not its cups), carry / move (motion of cups with / without a hand),
-rotate (rotation of anything else), change (any other feature).
+alone, or of a hand and not its cups), carry (a hand moving cups), lower (a hand moving cups
+while touching another cup, the recipient), move (cups moving without a hand), rotate (rotation
+of anything else), change (any other feature).
 """
 
 from __future__ import annotations
@@ -59,7 +60,9 @@ def event_kind(cause: int, features: np.ndarray, is_hand: np.ndarray, is_cup: np
         return "reach" if features[:, F_MOTION].any() else "change"
     if features[:, F_MOTION].any():
         if features[is_cup, F_MOTION].any():
-            return "carry" if hands else "move"
+            if not hands:
+                return "move"
+            return "lower" if (is_cup & visible).sum() >= 2 else "carry"
         return "reach"
     return "rotate" if features[:, F_ROTATION].any() else "change"
 

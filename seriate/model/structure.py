@@ -83,6 +83,20 @@ class LearnedStructure:
                 steps.append(d)
         return steps
 
+    def demonstrated_steps(self, kinds: tuple[str, ...] = ("grasp", "carry", "nest"),
+                           cups: tuple[str, ...] | None = None) -> list[tuple[str, frozenset]]:
+        """The order read back as (kind, cups) pairs: which cups each step involved, whatever the
+        hand (``cups``: the ids that are cups, default those named ``cup*``); consecutive equal
+        steps are one step."""
+        cups = cups if cups is not None else tuple(o for o in self.object_ids if o.startswith("cup"))
+        steps: list[tuple[str, frozenset]] = []
+        for i in self.precedence_order(kinds):
+            step = (self.kinds[i], frozenset(self.object_ids[k] for k in np.flatnonzero(self.members[i])
+                                             if self.object_ids[k] in cups))
+            if not steps or steps[-1] != step:
+                steps.append(step)
+        return steps
+
     def summary(self) -> list[str]:
         lines = []
         for i in range(len(self)):

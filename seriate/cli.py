@@ -17,6 +17,7 @@ SUBCOMMANDS: dict[str, str] = {
     "experiment": "seriate.commands.experiment",
     "run": "seriate.commands.run",
     "robota-emulator": "seriate.robota_driver.emulator_cli",
+    "record": "seriate.vision.record",
 }
 
 

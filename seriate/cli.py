@@ -27,7 +27,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="seriate", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="seriate",
+        description="seriate: a child robot watches a caretaker nest cups, learns cell assemblies"
+        " and imitates (Marian & Billard). Run 'seriate COMMAND --help' for a command's options.",
+    )
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"seriate {__version__}")

@@ -42,7 +42,7 @@ class OSQPWorkspace:
             self._osqp.setup(
                 P, np.zeros(n), A, -np.ones(n), np.ones(n),
                 eps_abs=eps, eps_rel=eps, max_iter=max_iter,
-                warm_starting=True, verbose=False, check_termination=_CHECK_EVERY, **settings,
+                warm_starting=True, verbose=False, check_termination=_CHECK_EVERY, scaling=0, **settings,
             )
         except Exception as exc:  # osqp raises ValueError/OSQPException on setup errors
             raise ControlError(f"OSQP setup failed for {n} variables: {exc}") from None
@@ -73,10 +73,10 @@ class OSQPWorkspace:
             s.solve()
             v = s.info.status_val
         self.status_val = v
-        self.solved = v == _SOLVED
-        if v not in _USABLE:
+        self.solved = solved = v == _SOLVED
+        if not solved and v not in _USABLE:
             raise ControlError(f"OSQP failed on the IK step: {self.status}")
         x = s.solution.x
-        if not math.isfinite(float(x @ x)):
+        if not solved and not math.isfinite(float(x @ x)):
             raise ControlError(f"OSQP returned a non-finite IK step ({self.status})")
         return x

@@ -29,7 +29,7 @@ from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
-from .tasks import gaze_task, orientation_task, pose_task, position_task, posture_task, rotation_angle
+from .tasks import gaze_angle, gaze_task, orientation_task, pose_task, position_task, posture_task, rotation_angle
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
@@ -130,8 +130,8 @@ class QPController(KinematicSolver):
             out = []
             for fid in self._frames:
                 J = pin.computeFrameJacobian(m, d, q, fid, _LWA)  # along the chain; sets d.oMf[fid]
-                T = d.oMf[fid].homogeneous  # a copy
-                out.append((T[:3, 3], T[:3, :3], J[:, sv]))
+                M = d.oMf[fid]
+                out.append((M.translation, M.rotation, J[:, sv]))  # views: valid until the next q
             self._cache_key, self._cache = key, tuple(out)
         return self._cache
 
@@ -154,7 +154,7 @@ class QPController(KinematicSolver):
             re = rotation_angle(kin[0][1], hr)
             E += w2["orientation"] * re * re
         if gp is not None:
-            angles = [gaze_task(*k, gp)[2] for k in kin[self._first_eye:]]
+            angles = [gaze_angle(k[0], k[1], gp) for k in kin[self._first_eye:]]
             E += w2["gaze"] * sum(a * a for a in angles)
             ge = max(angles)
         self._E_after = E
@@ -194,8 +194,8 @@ class QPController(KinematicSolver):
         """One step of ``dt`` [s] from ``q`` (nq,) towards ``targets``; see the module docstring."""
         cfg = self.cfg
         q = np.asarray(q, dtype=float)
-        if q.shape != self._shape_q or not math.isfinite(q @ q):
-            self._check_q(q)  # raises
+        if q.shape != self._shape_q or q.tobytes() != self._cache_key:  # else: last step's result
+            self._check_q(q)
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
         checked = self._checked
         if not (targets is checked[0] and hp is checked[1] and hr is checked[2] and gp is checked[3]):

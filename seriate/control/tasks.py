@@ -73,6 +73,14 @@ def gaze_task(
     return e, J, angle
 
 
+def gaze_angle(o: np.ndarray, R: np.ndarray, g: np.ndarray, axis: int = 0) -> float:
+    """Angle [rad] between the optical axis (column ``axis`` of R) and the direction o -> g."""
+    a = R[:, axis]
+    r = g - o
+    s = np.cross(a, r)
+    return math.atan2(math.sqrt(float(s @ s)), float(a @ r))
+
+
 def posture_task(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """Error [rad] (n,) from the controlled joints ``q`` to the posture ``q_ref``; Jacobian = I."""
     return q_ref - q

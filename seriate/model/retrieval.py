@@ -4,7 +4,8 @@
 "contact" of cups when no cup vanished). For each, in order of construction, the sub-goals that
 precede it are read from the structure: the CAs of the same step (made after the previous
 target state) for shaping the hand, grasping and carrying. The grasp CA's cups are the moved
-unit; the target state's other cups are the recipient. A :class:`Goal` keeps the CA indices of
+unit (when no grasp event was learned, the last CA of that step in which the hand was with part
+of the target state's cups); the target state's other cups are the recipient. A :class:`Goal` keeps the CA indices of
 each node and the precedence weight of each link (learned ``W_P``, normalised by the strongest
 link; a link that construction order implies but learning left below ``theta_w`` gets
 ``w_floor``: "precedence is encoded in the relative order between the construction of the CAs").
@@ -123,9 +124,12 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
         window = [j for j in hidden if prev_t <= t[j] <= t[i] and j != i]
         grasps = [j for j in window if structure.kinds[j] == "grasp" and _has_hand(structure, j, cup_ids)
                   and 0 < len(_cups(structure, j, cup_ids)) and _cups(structure, j, cup_ids) < cups]
-        if not grasps:
-            grasps = [j for j in window if structure.kinds[j] == "carry"
+        if not grasps:  # no grasp event seen: the last state of the hand with part of the target
+            first_all = min((t[j] for j in window if _cups(structure, j, cup_ids) >= cups), default=t[i])
+            grasps = [j for j in window if t[j] <= first_all and structure.kinds[j] != "release"
+                      and _has_hand(structure, j, cup_ids)
                       and 0 < len(_cups(structure, j, cup_ids)) and _cups(structure, j, cup_ids) < cups]
+            grasps = [max(grasps, key=lambda j: (t[j], j))] if grasps else []
         if not grasps:
             continue
         g = max(grasps, key=lambda j: (Wn[j, i], t[j]))
@@ -275,6 +279,7 @@ class Intention:
     target: str
     recipient: str | None
     hand: str
+    carried: bool = False  # a carry was commanded: the act is over once the arm is free again
 
 
 class Retrieval:
@@ -376,8 +381,8 @@ class Retrieval:
             near = it.recipient is not None and held and tgt in pc.position and it.recipient in pc.position \
                 and float(np.linalg.norm(pc.position[tgt][:2] - pc.position[it.recipient][:2])) < 0.03
             row[CARRY] = 1.0 if near else 0.0
-            nested = (it.recipient is not None and not held and pc.root(tgt) == pc.root(it.recipient)
-                      and tgt != pc.root(tgt))
+            nested = (it.recipient is not None and not held and tgt != it.recipient
+                      and pc.root(tgt) == pc.root(it.recipient))
             row[NEST] = 1.0 if nested else 0.0
         return S
 
@@ -426,6 +431,8 @@ class Retrieval:
         command = None
         if it is not None and self.S_F[it.k, NEST] > 0:
             self._achieved(it)  # the target state is there: the goal is satisfied
+        elif it is not None and it.carried and not busy:
+            self.failed()  # the act is over and the target state did not come about
         elif it is not None:
             k = it.k
             sub = (self.S_F[k] == 0) & ((self.V[k] > cfg.theta_active) | (SAO[k] > 0))
@@ -454,6 +461,7 @@ class Retrieval:
 
     def _command(self, node: int, it: Intention, t: float) -> Command:
         action = ("shape", "grasp", "carry", "carry")[node]
+        it.carried = it.carried or action == "carry"
         return Command(action, it.target, it.recipient, it.hand, it.k, t)
 
     def _achieved(self, it: Intention) -> None:

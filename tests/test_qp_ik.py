@@ -122,3 +122,27 @@ def test_a_solver_failure_becomes_a_control_error():
     ctl.backend = Broken()
     with pytest.raises(ControlError, match="outside the joint limits"):
         ctl.step(q, Targets(hand_position=np.array([0.4, 0.0, 0.4])), 0.01)
+
+
+def test_a_fresh_targets_object_per_step_gives_the_same_motion():
+    # motion primitives build a new Targets at every tick: the adaptive damping must not reset
+    robot, arm = load_reference_arm("so_arm")
+    ctl_a = QPController(robot, arm.joints, arm.hand_frame)
+    ctl_b = QPController(robot, arm.joints, arm.hand_frame)
+    q0 = _home(robot, ctl_a)
+    rng = np.random.default_rng(1)
+    for _ in range(187):  # target 186 of the seeded sequence ends at a singular local minimum
+        q_goal = q0.copy()
+        q_goal[ctl_a._iq] = rng.uniform(ctl_a.q_min, ctl_a.q_max)
+    p, _ = robot.frame_pose(q_goal, arm.hand_frame)
+    same = Targets(hand_position=p)
+    qa = qb = q0
+    kappas = []
+    for _ in range(400):
+        ra = ctl_a.step(qa, same, 0.01)
+        rb = ctl_b.step(qb, Targets(hand_position=p.copy()), 0.01)
+        qa, qb = ra.q, rb.q
+        kappas.append(rb.info["kappa"])
+    assert np.array_equal(qa, qb)
+    assert max(kappas) > 1.0  # the overshoot was damped
+    assert np.max(np.abs(rb.dq)) < 1e-3  # and it settled instead of oscillating at full speed

@@ -111,7 +111,7 @@ class QPController(KinematicSolver):
         self._step_max = np.empty((2, 2, n))  # [rad] -v_max dt (rows of [0]), v_max dt ([1])
         self._H = np.empty((n, n))
         self._H_diag = self._H.reshape(-1)[:: n + 1]  # a view of H's diagonal
-        self._checked: tuple = (None, None, None, None)  # the Targets last validated, held
+        self._targets_key: tuple | None = None  # values of the targets last validated
         gain = cfg.task_gain
         self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2 for k in ("position", "orientation", "gaze", "posture")}
         self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)  # pose task rows
@@ -197,10 +197,10 @@ class QPController(KinematicSolver):
         if q.shape != self._shape_q or q.tobytes() != self._cache_key:  # else: last step's result
             self._check_q(q)
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
-        checked = self._checked
-        if not (targets is checked[0] and hp is checked[1] and hr is checked[2] and gp is checked[3]):
+        key = _targets_key(hp, hr, gp)
+        if key is None or key != self._targets_key:  # new target values (or not arrays)
             self._check_targets(targets)
-            self._checked = (targets, hp, hr, gp)  # held, so their ids cannot be reused
+            self._targets_key = key
             self._kappa = 1.0  # new targets: plain LM damping again
         if dt != self._dt:
             if not (dt > 0.0 and math.isfinite(dt)):
@@ -290,6 +290,14 @@ class QPController(KinematicSolver):
             out = mon.update(r)
             if out is not None:
                 return out
+
+
+def _targets_key(*values) -> tuple | None:
+    """Shapes and bytes of the target arrays (None when one is not a numpy array)."""
+    try:
+        return tuple(None if v is None else (v.shape, v.tobytes()) for v in values)
+    except AttributeError:
+        return None
 
 
 def _as_slice(idx: np.ndarray) -> slice | np.ndarray:

@@ -7,7 +7,7 @@ physics steps with no motor commands (the robots hold their build posture, the c
 the physics alone costs. Times are CPU seconds of this process (one core; the machine is
 shared), best of ``--repeat`` runs; the scene build is timed apart.
 
-    python benchmarks/sim_bench.py [--repeat 3] [--seed 0]
+    python benchmarks/sim_bench.py [--repeat 3] [--seed 0] [--solver dls|qp]
 
 Prints a table, then one JSON line: ``ratio`` = demo time / floor time (target <= 1.5) and the
 real-time factors (target: demo >= 8x real time).
@@ -16,7 +16,6 @@ real-time factors (target: demo >= 8x real time).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import time
 
@@ -59,9 +58,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--solver", default=None, help="kinematic solver (default: the configuration's)")
     args = ap.parse_args()
-    cfg = load_config(overrides={"world.seed": args.seed, "world.n_cups": 5, "demo.strategy": "seriation"})
-    cfg = dataclasses.replace(cfg)
+    cfg = load_config(overrides={"world.seed": args.seed, "world.n_cups": 5, "demo.strategy": "seriation",
+                                 "control.solver": args.solver})
     demos, floors = [], []
     for _ in range(args.repeat):
         d = demo_once(cfg)
@@ -71,7 +71,8 @@ def main() -> None:
     f = min(floors, key=lambda r: r["run"])
     w = cfg.world
     print(f"scene: 2 humanoids (30 joints each), 5 cups, physics {1 / w.time_step:.0f} Hz "
-          f"({w.solver_iterations} solver iterations), control every {cfg.demo.control_steps} steps; "
+          f"({w.solver_iterations} solver iterations), control every {cfg.demo.control_steps} steps, "
+          f"{cfg.control.solver} solver; "
           f"best of {args.repeat}, CPU time")
     print(f"{'run':<28}{'sim [s]':>9}{'steps':>7}{'cpu [s]':>9}{'ms/step':>9}{'x real time':>13}{'build [s]':>11}")
     for name, r in (("seriation demo (with log)", d), ("floor (no motor commands)", f)):
@@ -86,7 +87,7 @@ def main() -> None:
         "demo_rtf": round(demo_rtf, 2), "floor_rtf": round(floor_rtf, 2), "rtf_target": RTF_TARGET,
         "demo_cpu_s": round(d["run"], 3), "floor_cpu_s": round(f["run"], 3), "sim_s": round(d["sim"], 3),
         "steps": d["steps"], "physics_hz": round(1 / w.time_step, 1), "solver_iterations": w.solver_iterations,
-        "control_steps": cfg.demo.control_steps, "matches": all(x["matches"] for x in demos),
+        "control_steps": cfg.demo.control_steps, "solver": cfg.control.solver, "matches": all(x["matches"] for x in demos),
     }))
 
 

@@ -114,3 +114,12 @@ def test_strategies_that_need_more_cups():
                 plan_demonstration(s, st, DemoConfig())
     finally:
         scene.close()
+
+
+def test_seriation_with_the_dls_solver():
+    scene = build_scene(dataclasses.replace(WorldConfig(), seed=21))
+    try:
+        res = run_demonstration(scene, plan_demonstration("seriation", world_state(scene)), solver="dls")
+    finally:
+        scene.close()
+    assert res.outcome.matches, res.outcome.reason

@@ -165,11 +165,15 @@ def _container(state: WorldState, scene, target: str, recipient: str) -> str:
     return max(fits, key=lambda c: len(state.ancestors(c))) if fits else recipient
 
 
-def run_demonstration(scene, plan: DemoPlan, solver: str = "dls", demo: DemoConfig | None = None,
+def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: DemoConfig | None = None,
                       control: ControlConfig | None = None, on_step: Callable | None = None,
                       log: DemoLog | None = None) -> DemoResult:
-    """Execute ``plan`` with the caretaker; ``on_step(scene)`` after every control step."""
+    """Execute ``plan`` with the caretaker; ``on_step(scene)`` after every control step.
+
+    solver: "dls" or "qp" (default: ``control.solver``)."""
     demo = demo if demo is not None else DemoConfig()
+    control = control if control is not None else ControlConfig()
+    solver = solver if solver is not None else control.solver
     callbacks = ([log.record] if log is not None else []) + ([on_step] if on_step is not None else [])
     callbacks.append(_sleeper(demo.sleep_every))
     servo = prim.MotorServo(scene, ACTOR, solver, control, demo.control_steps, callbacks)

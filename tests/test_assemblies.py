@@ -141,7 +141,7 @@ def test_feature_units_eq10_and_components():
 
 
 def test_grasp_forms_a_subnetwork_and_nesting_keeps_the_hidden_cup_in_it():
-    rec = ObjectRecognition(RecognitionConfig(), ("cup", "cup", "hand"))
+    rec = ObjectRecognition(RecognitionConfig(vanish_time=0.0), ("cup", "cup", "hand"))
     cup0, cup1, hand = (0.0, 0.3, 0.78), (0.3, 0.3, 0.8), (0.0, 0.5, 0.9)
 
     def frame(t, p0, ph, visible0=True):
@@ -159,6 +159,22 @@ def test_grasp_forms_a_subnetwork_and_nesting_keeps_the_hidden_cup_in_it():
     r = rec.step(frame(0.4, (0.3, 0.3, 0.8), (0.3, 0.6, 0.95), visible0=False))  # the hand leaves
     assert r.net[0] == r.net[1] != r.net[2]  # the nested cup stays with its container
     assert np.allclose(r.position[0], r.position[1])
+
+
+def test_brief_occlusion_is_not_a_disappearance():
+    rec = ObjectRecognition(RecognitionConfig(vanish_time=0.25), ("cup", "hand"))
+
+    def frame(t, seen):
+        return scene_frame(t, [dict(id="cup0", kind="cup", position=(0.0, 0.3, 0.78), visible=seen),
+                               dict(id="hand", kind="hand", position=(0.3, 0.5, 0.9))])
+
+    rec.step(frame(0.0, True))
+    for k in range(1, 6):  # unseen for 5 frames of 1/30 s: still there, as last seen
+        r = rec.step(frame(k / 30, False))
+        assert r.visible[0] and r.net[0] == 0 and r.events[0] == 0
+        assert r.V_F[0, 0] > 0.6  # its last seen colour, not F(0)
+    r = rec.step(frame(0.4, False))
+    assert not r.visible[0] and r.net[0] == -1
 
 
 def test_figures_are_written(tmp_path):

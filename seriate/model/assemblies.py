@@ -42,6 +42,7 @@ from .units import F_mem, H_threshold
 
 SILENT, ACTIVE, SATISFIED, MAX_SATISFIED = 0, 1, 2, 3
 STATE_NAMES = ("silent", "active", "satisfied", "maximally satisfied")
+STRUCTURAL_KINDS = ("visible", "grasp", "nest", "release", "contact")
 KINDS = ("visible", "shape", "grasp", "carry", "nest", "reach", "release", "contact", "lower", "move", "rotate", "change")
 
 
@@ -74,6 +75,7 @@ class CellAssemblies:
         self.AB = np.zeros(cap)
         self.state = np.zeros(cap, np.int8)
         self.group = np.full(cap, -1, np.int64)  # subnetwork label the CA's members are in now
+        self._net = np.full(n, -1)  # subnetwork labels of the objects at the last satisfaction
         self.W_P = np.zeros((cap, cap))  # W_P[j, i] = w_ji^CA-P (section 5.4)
 
     def _grow(self) -> None:
@@ -140,6 +142,7 @@ class CellAssemblies:
         self.AB[:m] = 0.0
         self.S[:m] = 0.0
         self.group[:m] = -1
+        self._net = net
         if m == 0 or not in_focus.any():
             return
         cand = np.flatnonzero(self.members[:m] @ in_focus)  # a member is in the focus
@@ -175,10 +178,16 @@ class CellAssemblies:
             return False
         return bool((self._ab(self.theta[same], np.tile(d, (same.size, 1))) > self.cfg.theta_s).any())
 
-    def newest_kind(self, members: np.ndarray) -> int:
-        """Kind code of the newest assembly with exactly these members, or -1."""
+    def made_since_structure(self, members: np.ndarray, kind: str) -> bool:
+        """True if a CA of ``kind`` with exactly these members was made since the newest CA of those
+        members made by the first parsing or a structural event (contact, parting, nesting)."""
         same = np.flatnonzero(np.all(self.members[: self.m] == members, axis=1))
-        return int(self.kind[same[-1]]) if same.size else -1
+        if same.size == 0:
+            return False
+        kinds = self.kind[same]
+        structural = np.isin(kinds, [KINDS.index(k) for k in STRUCTURAL_KINDS])
+        start = same[np.flatnonzero(structural)[-1]] if structural.any() else -1
+        return bool(np.any((same > start) & (kinds == KINDS.index(kind))))
 
     # -- eqs. 13, 14 and precedence ---------------------------------------------------------------
     def update(self, V_F: np.ndarray, dV_F: np.ndarray) -> None:

@@ -75,7 +75,15 @@ class RecognitionConfig:
     eta_OR: float = param(0.2, lo=0.0, lo_open=True, hi=1.0, doc="learning rate of the OR weights, eq. 12")
     colocation_radius: float = param(
         0.09, lo=0.0, lo_open=True, hi=1.0, unit="m",
-        doc="objects closer than this are co-located and form one OR subnetwork",
+        doc="objects closer than this are co-located and form one OR subnetwork (a hand and its cup)",
+    )
+    cup_radius: float = param(
+        0.06, lo=0.0, lo_open=True, hi=1.0, unit="m",
+        doc="two cups closer than this are co-located (one in or on the other; neighbours are not)",
+    )
+    vanish_time: float = param(
+        0.25, lo=0.0, hi=5.0, unit="s",
+        doc="an object unseen for less than this is still there as last seen (brief occlusions)",
     )
     focus_radius: float = param(
         0.2, lo=0.0, hi=2.0, unit="m", doc="the focus sees events of objects within this distance of it",

@@ -14,11 +14,11 @@ of the window, not the first frames of a change); it is lost if the focus has no
 ``event_memory`` seconds. Objects coming into contact, parting or one disappearing into
 another always make a new CA (6.2: "whenever two objects come into contact, a new representation
 (CA) of the event is constructed"); a feature event makes one only if no CA with the same members,
-at that place, is satisfied by the new state already, and if it is not of the kind of the newest
-CA of those members (a movement that speeds up and slows down is one event, not one per threshold
-crossing). Its kind, from the event and the members (for reading only):
-nest (a cup vanished into another), grasp (a hand and a cup came together), contact (cups came
-together), release (objects parted), shape (rotation of a hand alone), reach (motion of a hand
+at that place, is satisfied by the new state already, and if no CA of its kind and members was
+made since the subnetwork last changed (a movement that speeds up and slows down, or a cup carried
+in jerks, is one event, not one per threshold crossing). Its kind, from the event and the members (for reading only):
+nest (a cup vanished into another), grasp (a hand and one cup came together), contact (other
+objects came together), release (objects parted), shape (rotation of a hand alone), reach (motion of a hand
 alone, or of a hand and not its cups), carry (a hand moving cups), lower (a hand moving cups
 while touching another cup, the recipient), move (cups moving without a hand), rotate (rotation
 of anything else), change (any other feature).
@@ -51,7 +51,7 @@ def event_kind(cause: int, features: np.ndarray, is_hand: np.ndarray, is_cup: np
     if cause & EV_DISAPPEAR:
         return "nest"
     if cause & EV_CONTACT:
-        return "contact" if (is_cup & visible).sum() >= 2 else "grasp"
+        return "grasp" if hands and (is_cup & visible).sum() == 1 else "contact"
     if cause & EV_SEPARATION:
         return "release"
     if hands and not cups:
@@ -183,8 +183,8 @@ class Observer:
             if not structural and self.assemblies.knows(mem, centre, d_mem):
                 continue  # a feature varied but the structure knows this state: not a new event
             kind = event_kind(cause, feats, self.is_hand[mem], self.is_cup[mem], rec.visible[mem])
-            if not structural and self.assemblies.newest_kind(mem) == KINDS.index(kind):
-                continue  # the same feature still varying: the event that made the newest CA
+            if not structural and self.assemblies.made_since_structure(mem, kind):
+                continue  # one CA per kind of feature event between changes of the subnetwork
             self.assemblies.add(mem, drive, rec.w_OR, centre, kind, t)
 
     def structure(self) -> LearnedStructure:

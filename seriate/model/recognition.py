@@ -9,12 +9,18 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   event, int dV^F = V^F(t) - V^F(t_event); an event fires when |int dV^F| >= Theta^F;
 - object-recognition units (eq. 11) V^OR = F(sum_j w^OR_j V^F_j) with the anti-Hebbian rule of
   eq. 12, dw^OR = eta_OR (V^F - w^OR);
-- subnetworks: visible objects closer than ``colocation_radius`` form one subnetwork (a hand and
-  the cup it holds, a cup standing in another); an object that disappears while co-located with
-  a visible object is *inside* it (nested) and stays a member of its container's subnetwork,
-  moving with it, until it is seen again. Besides feature events, a subnetwork has structural
-  events: contact (objects join), separation (objects part) and disappearance (a member is
-  hidden inside another).
+- presence: an object unseen for less than ``vanish_time`` is still there with its last seen
+  features and position (an arm passing in front of a cup does not take it away);
+- subnetworks: objects closer than ``colocation_radius`` (a hand and the cup it holds), or cups
+  closer than ``cup_radius`` (a cup standing in another; neighbours on the table are not),
+  form one subnetwork. A cup that disappears next to a visible cup is
+  *inside* it (nested): it stays a member of its container's subnetwork, moving with it, until it
+  is seen again. An object that disappears next to something else (a cup under the caretaker's
+  hand) is *hidden* there: it stays where it was last seen, a member of that object's
+  subnetwork while that object is next to it; a hidden cup whose hider comes to touch a visible
+  cup (lowered into it) is then inside that cup. Appearing and vanishing are not feature events
+  (the features of an unseen object are unknown); a subnetwork's structural events are contact
+  (objects join), separation (objects part) and disappearance (a cup nested into one of its cups).
 """
 
 from __future__ import annotations
@@ -92,47 +98,100 @@ class ObjectRecognition:
         self.V_F = np.full((n, N_F), F(0.0))
         self.V_ref = self.V_F.copy()  # value at each feature's last event (5.3.1)
         self.w_OR = self.V_F.copy()
-        self.visible = np.zeros(n, bool)
-        self.inside = np.full(n, OUTSIDE)
+        self.visible = np.zeros(n, bool)  # present: seen, or unseen for less than vanish_time
+        self.last_seen = np.full(n, -np.inf)  # [s]
+        self.V_F_seen = self.V_F.copy()
+        self.pos_seen = np.full((n, 3), np.nan)  # [m]
+        self.inside = np.full(n, OUTSIDE)  # container cup of a nested cup
+        self.seen_in = np.full(n, OUTSIDE)  # the cup a visible cup was last nested in
+        self.hider = np.full(n, OUTSIDE)  # what an unseen object vanished next to (not a cup for a cup)
+        self.held_at = np.full((n, 3), np.nan)  # [m] where such an object was last seen
         self.position = np.full((n, 3), np.nan)
         self.net = np.full(n, OUTSIDE)
         self.started = False
 
-    def _containers(self, vanished: np.ndarray, visible: np.ndarray) -> None:
-        """An object that just vanished next to a visible one is now inside it (cups first)."""
+    def _hide(self, vanished: np.ndarray, visible: np.ndarray, positions: np.ndarray) -> list[int]:
+        """Where the objects that just vanished went; returns the cups that received a cup."""
+        r2 = self.cfg.colocation_radius**2
+        nests = []
         for l in np.flatnonzero(vanished):
             p = self.position[l]
             if not np.all(np.isfinite(p)):
                 continue
-            d = np.linalg.norm(self.position - p, axis=1)
-            cand = visible & (d < self.cfg.colocation_radius)
-            cand[l] = False
-            if not cand.any():
+            d2 = np.sum((np.where(visible[:, None], positions, np.inf) - p) ** 2, axis=1)
+            cand = visible & (d2 < r2)
+            cups = visible & self.is_cup & (d2 < self.cfg.cup_radius**2)
+            if self.is_cup[l] and cups.any():  # a cup disappearing into another: nested
+                c = int(np.flatnonzero(cups)[np.argmin(d2[cups])])
+                self.inside[l] = c
+                if self.seen_in[l] != c:  # not a cup seen inside it, hidden again
+                    nests.append(c)
+            elif cand.any():  # hidden by what is next to it (a hand over it): stays where seen
+                self.hider[l] = int(np.flatnonzero(cand)[np.argmin(d2[cand])])
+                self.held_at[l] = p
+        return nests
+
+    def _lowered(self, visible: np.ndarray, positions: np.ndarray) -> list[int]:
+        """A hidden cup whose hider (the hand over it) now touches a visible cup is in that cup."""
+        r2 = self.cfg.colocation_radius**2
+        nests = []
+        for l in np.flatnonzero(self.hider >= 0):
+            h = self.hider[l]
+            if not visible[h]:
+                self.hider[l] = OUTSIDE
                 continue
-            pref = cand & self.is_cup if (cand & self.is_cup).any() else cand
-            self.inside[l] = int(np.flatnonzero(pref)[np.argmin(d[pref])])
+            if not self.is_cup[l]:
+                continue
+            d2 = np.sum((np.where(visible[:, None], positions, np.inf) - positions[h]) ** 2, axis=1)
+            cups = visible & self.is_cup & (d2 < r2)
+            if cups.any():
+                c = int(np.flatnonzero(cups)[np.argmin(d2[cups])])
+                self.inside[l], self.hider[l] = c, OUTSIDE
+                if self.seen_in[l] != c:
+                    nests.append(c)
+        return nests
+
+    def _persist(self, frame: FeatureFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Presence, feature units and positions: an object unseen for less than
+        ``vanish_time`` (an arm passing in front of it) is still there, as last seen."""
+        seen = np.asarray(frame.visible, bool)
+        V_F = feature_units(frame.units)
+        positions = np.array(frame.positions, float)
+        self.last_seen[seen] = frame.t
+        self.V_F_seen[seen] = V_F[seen]
+        self.pos_seen[seen] = positions[seen]
+        held = ~seen & self.visible & (frame.t - self.last_seen < self.cfg.vanish_time)
+        V_F[held] = self.V_F_seen[held]
+        positions[held] = self.pos_seen[held]
+        return seen | held, V_F, positions
 
     def step(self, frame: FeatureFrame) -> Recognition:
         cfg = self.cfg
-        visible = np.asarray(frame.visible, bool)
-        V_F = feature_units(frame.units)
+        visible, V_F, positions = self._persist(frame)
         if not self.started:
             self.V_F = V_F.copy()
             self.V_ref = V_F.copy()
             self.w_OR = V_F.copy()
         dV = V_F - self.V_F
-        # events: integrated variation against Theta^F (5.3.1)
+        flipped = visible != self.visible if self.started else np.zeros(len(visible), bool)
+        # events: integrated variation against Theta^F (5.3.1); appearing or vanishing is not a
+        # variation of the features (they are unknown while unseen): the integrals restart
+        self.V_ref[flipped] = V_F[flipped]
         fe = np.abs(V_F - self.V_ref) >= cfg.theta_F
         self.V_ref = np.where(fe, V_F, self.V_ref)
         self.w_OR = self.w_OR + cfg.eta_OR * (V_F - self.w_OR)  # eq. 12
         V_OR = F(np.sum(self.w_OR * V_F, axis=1))  # eq. 11
-        # nesting: who vanished, who came back
+        # nesting and hiding
         vanished = self.visible & ~visible
+        back = visible & (self.inside >= 0)  # a nested cup seen again (from above, inside)
+        self.seen_in[back] = self.inside[back]
         self.inside[visible] = OUTSIDE
-        if vanished.any():
-            self._containers(vanished, visible)
-        # positions: seen, or carried by the container (transitively)
-        pos = np.where(visible[:, None], frame.positions, np.nan)
+        self.hider[visible] = OUTSIDE
+        nests = self._hide(vanished, visible, positions) if vanished.any() else []
+        if (self.hider >= 0).any():
+            nests += self._lowered(visible, positions)
+        # positions: seen; nested: the container's (transitively); hidden by a hand: where last seen
+        pos = np.where(visible[:, None], positions, np.nan)
         nested = self.inside >= 0
         root = self.inside.copy()
         while nested.any():
@@ -141,30 +200,44 @@ class ObjectRecognition:
             if not deeper.any():
                 break
             root = np.where(deeper, nxt, root)
+        hidden = self.hider >= 0
+        if hidden.any():
+            pos[hidden] = self.held_at[hidden]
         if nested.any():
             pos[nested] = pos[root[nested]]
-        # subnetworks: co-located visible objects, plus what is nested in them
+        # subnetworks: co-located visible objects, plus what is hidden there or nested in them
         ok = visible & np.isfinite(pos).all(axis=1)
         p = np.where(ok[:, None], pos, 0.0)
         d2 = np.sum((p[:, None, :] - p[None, :, :]) ** 2, axis=2)
-        close = ok[:, None] & ok[None, :] & (d2 < cfg.colocation_radius**2)
+        r2 = np.where(self.is_cup[:, None] & self.is_cup[None, :], cfg.cup_radius, cfg.colocation_radius) ** 2
+        close = ok[:, None] & ok[None, :] & (d2 < r2)
         label = components(close)
         net = np.where(ok, label, OUTSIDE)
+        for l in np.flatnonzero(hidden):
+            h = self.hider[l]
+            near = np.sum((pos[h] - self.held_at[l]) ** 2) < cfg.colocation_radius**2
+            net[l] = net[h] if near else OUTSIDE
         if nested.any():
-            net[nested] = np.where(ok[root[nested]], label[root[nested]], OUTSIDE)
+            net[nested] = net[root[nested]]
+        kept = self.seen_in >= 0
+        if kept.any():  # a cup seen apart from the cup it was in is out of it
+            c = np.maximum(self.seen_in, 0)
+            apart = kept & visible & ((net != net[c]) | (net == OUTSIDE))
+            self.seen_in[apart] = OUTSIDE
         # structural events, reported to every member of the subnetwork where they happened
-        events = np.where(fe.any(axis=1), EV_FEATURE, 0)
+        events = np.where(fe.any(axis=1) & ~flipped, EV_FEATURE, 0)
         if self.started:
             was = self.net
             now_in, was_in = net != OUTSIDE, was != OUTSIDE
-            both = now_in & was_in
+            steady = now_in & was_in & ~flipped
             same_now = (net[:, None] == net[None, :]) & now_in[:, None]
             same_was = (was[:, None] == was[None, :]) & was_in[:, None]
-            joined = (same_now & ~same_was & was_in[None, :]).any(axis=1) & both
-            parted = (same_was & ~same_now & now_in[None, :]).any(axis=1) & both
+            joined = (same_now & ~same_was & steady[None, :]).any(axis=1) & steady
+            parted = (same_was & ~same_now & steady[None, :]).any(axis=1) & steady
             events = events | np.where(joined, EV_CONTACT, 0) | np.where(parted, EV_SEPARATION, 0)
-            for l in np.flatnonzero(vanished & (self.inside >= 0) & now_in):
-                events[net == net[l]] |= EV_DISAPPEAR
+            for c in nests:
+                if net[c] != OUTSIDE:
+                    events[net == net[c]] |= EV_DISAPPEAR
         self.V_F, self.visible, self.position, self.net = V_F, visible, pos, net
         self.started = True
         return Recognition(V_F, dV, self.w_OR.copy(), V_OR, net.copy(), self.inside.copy(), pos, visible, events, fe)

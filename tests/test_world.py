@@ -65,15 +65,20 @@ def test_pybullet_and_pinocchio_agree_on_the_placed_robots(scene):
 
 
 def test_child_looks_at_the_cups(scene):
-    """The child's eyes look down at the cups' area, so the cups are in its view."""
-    centre = np.mean([scene.cup_pose(c)[0] for c in scene.cups], axis=0)
+    """The child's eyes look down at the cups' area: cups, caretaker's hands and head in view."""
     for side in ("left", "right"):
         pos, orn = scene.link_pose("child", scene.eye_link("child", side))
         axis = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 0]
         assert axis[2] < -0.2  # looking down
+        def off_axis(point):  # [deg]
+            d = point - pos
+            return np.degrees(np.arccos(axis @ d / np.linalg.norm(d)))
+
         for c in scene.cups:
-            d = scene.cup_pose(c)[0] - pos
-            assert np.degrees(np.arccos(axis @ d / np.linalg.norm(d))) < 25.0
+            assert off_axis(scene.cup_pose(c)[0]) < 25.0
+        for hand in ("left", "right"):  # the caretaker's hands, and its head (gaze cue), in view
+            assert off_axis(scene.link_pose("caretaker", scene.hand_link("caretaker", hand))[0]) < 25.0
+        assert off_axis(scene.link_pose("caretaker", scene.robots["caretaker"].link_index["head"])[0]) < 28.0
 
 
 def test_state_json_round_trip(scene):

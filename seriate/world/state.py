@@ -31,6 +31,7 @@ INSIDE, ON = "inside", "on"
 Z_TOLERANCE = 0.005  # [m] slack on heights (contact margin, sag)
 R_TOLERANCE = 0.003  # [m] slack on radii
 ON_TOLERANCE = 0.01  # [m] how near B's rim A's underside must be to stand on it
+HIDDEN_TOLERANCE = 0.001  # [m] A's rim at most this above B's rim still counts as below it
 HOLD_REACH = 0.03  # [m] palm within the cup's rim radius plus this of its rim centre: holding
 
 
@@ -203,7 +204,7 @@ def world_state(scene) -> WorldState:
         if containers:
             b = min(containers, key=lambda n: cups[n].index)
             parent[a], relation[a] = b, INSIDE
-            if any(top_local[(a, k)] <= frames[k][2].height + R_TOLERANCE for k in containers):
+            if any(top_local[(a, k)] <= frames[k][2].height + HIDDEN_TOLERANCE for k in containers):
                 hidden.append(a)
             continue
         supports = [b for b in on_rim[a] if touch(a, b)]

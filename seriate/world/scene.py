@@ -98,7 +98,10 @@ class Scene:
         self.robots: dict[str, RobotBody] = {}
         self.grasps: dict[tuple[str, str], tuple[str, int]] = {}  # (robot, side) -> (cup, constraint)
 
-    build = None  # replaced below by a staticmethod alias of build_scene
+    @staticmethod
+    def build(cfg: WorldConfig, gui: bool = False, cup_positions: np.ndarray | None = None) -> "Scene":
+        """Same as :func:`build_scene`."""
+        return build_scene(cfg, gui, cup_positions)
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
@@ -385,7 +388,5 @@ def _populate(scene: Scene, cfg: WorldConfig, paths, cup_paths, cup_positions, b
         scene.command(name, names, np.array([q[j] for j in names]))
     scene.step(int(round(cfg.settle_time / cfg.time_step)))
 
-
-Scene.build = staticmethod(build_scene)
 
 __all__ = ["Scene", "CupBody", "RobotBody", "SceneError", "build_scene", "robot_placements", "ROBOTS", "SIDES"]

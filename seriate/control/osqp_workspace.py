@@ -18,9 +18,14 @@ import scipy.sparse as sp
 from ..errors import ControlError
 
 _STATUS_NAMES = {s.value: s.name[5:].lower().replace("_", " ") for s in osqp.SolverStatus}
-# solved, solved inaccurate, maximum iterations reached: the iterate is usable (then clipped)
-_CHECK_EVERY = 10  # iterations between termination checks (OSQP's default 25 overshoots)
+_SETTINGS = dict(
+    warm_starting=True,
+    verbose=False,
+    check_termination=10,  # iterations between termination checks (OSQP's default 25 overshoots)
+    scaling=0,  # the IK's data is already in rad and m; Ruiz scaling cost ~2 us a step for nothing
+)
 _SOLVED = osqp.SolverStatus.OSQP_SOLVED.value
+# solved, solved inaccurate, maximum iterations reached: the iterate is usable (then clipped)
 _USABLE = (osqp.SolverStatus.OSQP_SOLVED.value, osqp.SolverStatus.OSQP_SOLVED_INACCURATE.value,
            osqp.SolverStatus.OSQP_MAX_ITER_REACHED.value)
 
@@ -28,7 +33,8 @@ _USABLE = (osqp.SolverStatus.OSQP_SOLVED.value, osqp.SolverStatus.OSQP_SOLVED_IN
 class OSQPWorkspace:
     """OSQP set up once for ``n`` variables; :meth:`solve` updates it in place."""
 
-    def __init__(self, n: int, eps: float = 1e-8, max_iter: int = 4000, **settings):
+    def __init__(self, n: int, eps: float = 1e-8, max_iter: int = 1000, **settings):
+        """``settings``: further OSQP settings, over the ones used here (``_SETTINGS``)."""
         self.n = n
         upper = np.triu(np.ones((n, n))) + np.eye(n)  # positive definite, dense upper pattern
         P = sp.csc_matrix(upper)
@@ -41,8 +47,7 @@ class OSQPWorkspace:
         try:
             self._osqp.setup(
                 P, np.zeros(n), A, -np.ones(n), np.ones(n),
-                eps_abs=eps, eps_rel=eps, max_iter=max_iter,
-                warm_starting=True, verbose=False, check_termination=_CHECK_EVERY, scaling=0, **settings,
+                **(_SETTINGS | dict(eps_abs=eps, eps_rel=eps, max_iter=max_iter) | settings),
             )
         except Exception as exc:  # osqp raises ValueError/OSQPException on setup errors
             raise ControlError(f"OSQP setup failed for {n} variables: {exc}") from None

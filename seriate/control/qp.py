@@ -114,7 +114,7 @@ class QPController(KinematicSolver):
         self._targets_key: tuple | None = None  # values of the targets last validated
         gain = cfg.task_gain
         self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2 for k in ("position", "orientation", "gaze", "posture")}
-        self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)  # pose task rows
+        self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)[:, None]  # pose rows
         self._k_posture = -self._w2["posture"] * gain  # c = k (q_ref - q) for the posture task
         self._cache_key = b""
         self._cache: tuple = ()
@@ -292,10 +292,14 @@ class QPController(KinematicSolver):
                 return out
 
 
-def _targets_key(*values) -> tuple | None:
+def _targets_key(hp, hr, gp) -> tuple | None:
     """Shapes and bytes of the target arrays (None when one is not a numpy array)."""
     try:
-        return tuple(None if v is None else (v.shape, v.tobytes()) for v in values)
+        return (
+            None if hp is None else (hp.shape, hp.tobytes()),
+            None if hr is None else (hr.shape, hr.tobytes()),
+            None if gp is None else (gp.shape, gp.tobytes()),
+        )
     except AttributeError:
         return None
 
@@ -328,8 +332,8 @@ def _add_task(H, c, first, w2, gain, e, J) -> float:
 
 def _add_weighted_task(H, c, first, cost, gain, e, J) -> float:
     """The same with one cost per row: |diag(cost) (J dq - gain e)|^2; returns |diag(cost) e|^2."""
-    Jw = J * cost[:, None]
-    ew = e * cost
+    Jw = J * cost  # cost: (k, 1)
+    ew = e * cost[:, 0]
     if first:
         np.dot(Jw.T, Jw, out=H)
     else:

@@ -55,14 +55,14 @@ def gaze_task(
     if L < 1e-9:  # the point is at the eye: every direction is as good
         return np.zeros(3), np.zeros((3, J6.shape[1])), 0.0
     d = r / L
-    s = np.cross(a, d)
+    s = _cross(a, d)
     sin_t = math.sqrt(float(s @ s))
     cos_t = float(a @ d)
     angle = math.atan2(sin_t, cos_t)
     if sin_t > 1e-12:
         e = s * (angle / sin_t)
     elif cos_t < 0.0:  # pointing away: turn about any axis orthogonal to a
-        k = np.cross(a, np.eye(3)[np.argmin(np.abs(a))])
+        k = _cross(a, np.eye(3)[np.argmin(np.abs(a))])
         e = k * (angle / math.sqrt(float(k @ k)))
     else:
         e = np.zeros(3)
@@ -77,10 +77,17 @@ def gaze_angle(o: np.ndarray, R: np.ndarray, g: np.ndarray, axis: int = 0) -> fl
     """Angle [rad] between the optical axis (column ``axis`` of R) and the direction o -> g."""
     a = R[:, axis]
     r = g - o
-    s = np.cross(a, r)
+    s = _cross(a, r)
     return math.atan2(math.sqrt(float(s @ s)), float(a @ r))
 
 
 def posture_task(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """Error [rad] (n,) from the controlled joints ``q`` to the posture ``q_ref``; Jacobian = I."""
     return q_ref - q
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors (np.cross costs ~15 us of axis handling for this)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))

@@ -137,7 +137,7 @@ def test_nesting_forest_hidden_and_tower():
     try:
         top = s.table_top_z + 0.001
         base = s.cup_pose(s.cup("cup3"))[0]
-        _place(s, "cup1", base + [0, 0, cup_spec(3).floor_thickness + 0.004])  # cup1 into cup3
+        _place(s, "cup1", base + [0, 0, cup_spec(3).floor_top + 0.004])  # cup1 into cup3
         other = s.cup_pose(s.cup("cup0"))[0]
         _place(s, "cup2", other + [0, 0, cup_spec(0).height + 0.003])  # cup2 on top of cup0
         s.step(240)
@@ -163,5 +163,36 @@ def test_constraint_far_from_the_palm_is_not_holding():
         assert world_state(s).held["caretaker.right"] is None
         s.release("caretaker", "right")
         assert world_state(s).held["caretaker.right"] is None
+    finally:
+        s.close()
+
+
+def test_primitives_build_a_tower_and_report_unreachable_targets():
+    """A larger cup carried onto a smaller one stands on its rim (a tower), judged by the CSW;
+    a point out of reach ends as unreachable with the distance still to go."""
+    from seriate.control import primitives as prim
+
+    s = build_scene(cfg(n_cups=3, layout="standard"))
+    try:
+        servo = prim.MotorServo(s, "caretaker", "dls")
+        big, small = s.cup("cup2"), s.cup("cup0")
+        pos = s.cup_pose(big)[0]
+        side = "left" if pos[1] > 0 else "right"
+        grasp_pt = pos + [0, 0, big.spec.height + 0.008]
+        assert prim.reach(servo, side, grasp_pt + [0, 0, 0.06], 1.0, 0.01, 1.0).ok
+        assert prim.reach(servo, side, grasp_pt, 0.4, 0.01, 1.0).ok
+        assert prim.grasp(servo, side, big, grasp_pt, 0.02).ok
+        assert world_state(s).held[f"caretaker.{side}"] == "cup2"
+        top = s.table_top_z + 0.12
+        r = prim.carry_onto(servo, side, small, top, 0.003, 1.0, 0.4, 0.01, 1.0)
+        assert r.ok, str(r)
+        assert prim.release(servo, side).ok
+        servo.hold(0.5)
+        st = world_state(s)
+        assert st.parent["cup2"] == "cup0" and st.relation["cup2"] == ON
+        assert st.cups["cup2"].tilt < 0.1 and st.held[f"caretaker.{side}"] is None
+        far = prim.reach(servo, side, np.array([1.5, 0.0, 1.0]), 0.5, 0.01, 2.0)
+        assert far.status == prim.UNREACHABLE and far.remaining > 0.3
+        assert not prim.release(servo, side).ok  # nothing held
     finally:
         s.close()

@@ -281,6 +281,35 @@ def carry(servo: MotorServo, side: str, point: np.ndarray, duration: float, tole
     return res
 
 
+def carry_into(servo: MotorServo, side: str, recipient, carry_z: float, clearance: float, duration: float,
+               lower_duration: float, tolerance: float, timeout: float, carrying: tuple = ()) -> PrimitiveResult:
+    """Carry the held cup over ``recipient`` at height ``carry_z`` [m] (its underside), then lower
+    it until it is ``clearance`` [m] above the recipient's floor or meets something."""
+    pos, _ = servo.scene.cup_pose(recipient)
+    return _carry_down(servo, side, "carry_into", pos + np.array([0.0, 0.0, recipient.spec.floor_top + clearance]),
+                       carry_z, duration, lower_duration, tolerance, timeout, carrying)
+
+
+def carry_onto(servo: MotorServo, side: str, recipient, carry_z: float, clearance: float, duration: float,
+               lower_duration: float, tolerance: float, timeout: float, carrying: tuple = ()) -> PrimitiveResult:
+    """Carry the held cup over ``recipient`` and lower it onto its rim (a tower)."""
+    pos, _ = servo.scene.cup_pose(recipient)
+    return _carry_down(servo, side, "carry_onto", pos + np.array([0.0, 0.0, recipient.spec.height + clearance]),
+                       carry_z, duration, lower_duration, tolerance, timeout, carrying)
+
+
+def _carry_down(servo, side, name, seat, carry_z, duration, lower_duration, tolerance, timeout, carrying):
+    t0 = servo.scene.time
+    over = carry(servo, side, np.array([seat[0], seat[1], max(carry_z, seat[2])]), duration, tolerance, timeout)
+    if not over.ok:
+        over.primitive = name
+        return over
+    down = carry(servo, side, seat, lower_duration, tolerance, timeout, name, stop_on_contact=True,
+                 carrying=carrying)
+    down.duration = servo.scene.time - t0
+    return down
+
+
 def _touching(scene, cup, ignore: set[int]) -> bool:
     """Does the held ``cup`` touch anything but the cups it carries?"""
     return any(cp[2] not in ignore for cp in p.getContactPoints(bodyA=cup.body_id, physicsClientId=scene.client))

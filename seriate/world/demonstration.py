@@ -240,13 +240,10 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None) ->
     moving = {move.target, *carried}
     top = max(np.asarray(c.rim_centre)[2] for n, c in state.cups.items() if n not in moving)
     carry_z = max(top, pos[2]) + demo.carry_clearance  # [m] carried cup's underside while carrying
-    into = _container(state, scene, move.target, move.recipient)
-    into_pos, _ = scene.cup_pose(scene.cup(into))
-    seat = into_pos + np.array([0.0, 0.0, scene.cup(into).spec.floor_top + demo.release_clearance])
+    into = scene.cup(_container(state, scene, move.target, move.recipient))
     ok = (run(prim.carry(servo, side, np.array([pos[0], pos[1], carry_z]), demo.hand_duration, tol, tmo, "lift"))
-          and run(prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), demo.move_duration, tol, tmo))
-          and run(prim.carry(servo, side, seat, demo.hand_duration, tol, tmo, "lower", stop_on_contact=True,
-                             carrying=tuple(scene.cup(c) for c in carried))))
+          and run(prim.carry_into(servo, side, into, carry_z, demo.release_clearance, demo.move_duration,
+                                  demo.hand_duration, tol, tmo, tuple(scene.cup(c) for c in carried))))
     run(prim.release(servo, side))
     if log is not None:
         log.event("release", robot=ACTOR, hand=side, cup=move.target)

@@ -186,7 +186,7 @@ def world_state(scene) -> WorldState:
                 continue
             x, y, h = _local(Rb, pb, pa)
             r = math.hypot(x, y)
-            inner = sb.outer_radius_at(h) - sb.wall_thickness / math.cos(sb.taper)
+            inner = sb.inner_radius_at(h)
             if sb.floor_top - Z_TOLERANCE <= h <= sb.height and r + sa.base_radius <= inner + R_TOLERANCE:
                 within[a].append(b)
                 top_local[(a, b)] = float(_local(Rb, pb, pa + Ra[:, 2] * sa.height)[2])

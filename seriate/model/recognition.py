@@ -11,9 +11,9 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   eq. 12, dw^OR = eta_OR (V^F - w^OR);
 - presence: an object unseen for less than ``vanish_time`` is still there with its last seen
   features and position (an arm passing in front of a cup does not take it away);
-- subnetworks: objects closer than ``colocation_radius`` (a hand and the cup it holds), or cups
-  closer than ``cup_radius`` (a cup standing in another; neighbours on the table are not),
-  form one subnetwork. A cup that disappears next to a visible cup is
+- subnetworks: a hand and the object nearest to it within ``colocation_radius`` (the cup it
+  holds, not also that cup's neighbour), and cups closer than ``cup_radius`` (a cup standing in
+  another; neighbours on the table are not), form one subnetwork (transitively). A cup that disappears next to a visible cup is
   *inside* it (nested): it stays a member of its container's subnetwork, moving with it, until it
   is seen again. An object that disappears next to something else (a cup under the caretaker's
   hand) is *hidden* there: it stays where it was last seen, a member of that object's
@@ -165,6 +165,23 @@ class ObjectRecognition:
         positions[held] = self.pos_seen[held]
         return seen | held, V_F, positions
 
+    def _close(self, ok: np.ndarray, d2: np.ndarray) -> np.ndarray:
+        """Co-location: cups within ``cup_radius`` of each other; a hand (any object not a cup)
+        with the one object nearest to it within ``colocation_radius`` (the cup it holds, not
+        also that cup's neighbour)."""
+        cfg = self.cfg
+        n = len(ok)
+        cups = self.is_cup[:, None] & self.is_cup[None, :]
+        close = ok[:, None] & ok[None, :] & cups & (d2 < cfg.cup_radius**2)
+        other = ~self.is_cup & ok
+        if other.any():
+            dd = np.where(ok[None, :] & ~np.eye(n, dtype=bool), d2, np.inf)[other]
+            j = np.argmin(dd, axis=1)
+            near = dd[np.arange(len(j)), j] < cfg.colocation_radius**2
+            i = np.flatnonzero(other)[near]
+            close[i, j[near]] = close[j[near], i] = True
+        return close | np.eye(n, dtype=bool) & ok[:, None]
+
     def step(self, frame: FeatureFrame) -> Recognition:
         cfg = self.cfg
         visible, V_F, positions = self._persist(frame)
@@ -209,8 +226,7 @@ class ObjectRecognition:
         ok = visible & np.isfinite(pos).all(axis=1)
         p = np.where(ok[:, None], pos, 0.0)
         d2 = np.sum((p[:, None, :] - p[None, :, :]) ** 2, axis=2)
-        r2 = np.where(self.is_cup[:, None] & self.is_cup[None, :], cfg.cup_radius, cfg.colocation_radius) ** 2
-        close = ok[:, None] & ok[None, :] & (d2 < r2)
+        close = self._close(ok, d2)
         label = components(close)
         net = np.where(ok, label, OUTSIDE)
         for l in np.flatnonzero(hidden):

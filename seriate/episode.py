@@ -30,6 +30,7 @@ from .imitation.config import MODELS, ImitationConfig, RetrievalConfig
 
 CHILD_LEFT_SIGN = -1.0  # the child faces -X: its left hand is on world -Y
 SETTLE_TIME = 0.5  # [s] the child looks at its cups before it acts
+IMAGE_EVERY = 3  # keep one camera image in this many frames for the animation
 
 
 @dataclass
@@ -69,6 +70,8 @@ class EpisodeResult:
     frames: list = field(default_factory=list)  # (t, FeatureFrame) of the imitation, if kept
     error: str = ""
     lost_frames: int = 0  # frames the camera refused to render (eye clearance probe)
+    images: list = field(default_factory=list)  # the child's left-eye images (every IMAGE_EVERY-th frame)
+    _frame_count: int = 0
     vision_errors: list = field(default_factory=list)
 
     @property
@@ -178,7 +181,7 @@ def demonstrate_and_learn(cfg, seed: int, timings: Timings, record_stream: str |
 
 
 def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble: bool,
-            timings: Timings, keep_frames: bool = False) -> EpisodeResult:
+            timings: Timings, keep_frames: bool = False, keep_images: bool = False) -> EpisodeResult:
     """Phase 2: the child imitates what it learned in a fresh world with the cups in its reach."""
     from .imitation.act import Executor
     from .imitation.layout import child_layout
@@ -190,7 +193,7 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
     from .world.state import world_state
 
     rcfg, icfg = sections(cfg)
-    world = dataclasses.replace(cfg.world, seed=seed)
+    world = dataclasses.replace(cfg.world, seed=seed, motor_gain=icfg.motor_gain)
     xy = child_layout(world, icfg, demo_xy, rescramble, seed)
     scene = build_scene(world, cup_positions=xy)
     res = EpisodeResult(model, seed, world.n_cups, rescramble, True, learned)
@@ -222,6 +225,11 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
             timings.model += time.perf_counter() - t0
             if keep_frames:
                 res.frames.append(frame)
+            if keep_images:
+                res._frame_count += 1
+                shots = getattr(source, "last_images", None)
+                if shots and res._frame_count % IMAGE_EVERY == 0:
+                    res.images.append(shots[0].rgb.copy())
 
         executor = Executor(scene, icfg, cfg.control, [on_step])
         area = xy.mean(axis=0)
@@ -249,7 +257,7 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 if act is not None:
                     res.acts.append(with_criteria(act, before, cmd.hand, hand_xy, CHILD_LEFT_SIGN))
                 res.states.append(after)
-            if not ok:
+            if not ok and cmd.action != "carry":  # a carry is judged by what the child sees next
                 retrieval.failed()
         res.final = world_state(scene)
         names = [c.name for c in sorted(scene.cups, key=lambda c: c.index)]
@@ -265,7 +273,8 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
 
 def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool = False,
                 keep_frames: bool = False, record_stream: str | None = None,
-                cache: dict | None = None, stream: str | None = None) -> EpisodeResult:
+                cache: dict | None = None, stream: str | None = None,
+                keep_images: bool = False) -> EpisodeResult:
     """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``.
 
     cache: a dict in which the demonstration phase of this seed is kept (and found), so that
@@ -289,9 +298,46 @@ def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool =
         learned, demo, xy = demonstrate_and_learn(cfg, seed, timings, record_stream)
         if cache is not None:
             cache["learned_seed"], cache["learned"] = seed, (learned, demo, xy)
-    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames)
+    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames, keep_images)
     res.demo_ok = bool(demo.outcome.matches) if demo is not None else True
     res.demo_time = float(demo.duration) if demo is not None else 0.0
     timings.total = time.perf_counter() - wall0
     res.timings = timings
     return res
+
+
+def write_outputs(res: EpisodeResult, folder) -> list:
+    """Into ``folder``: episode.json (actions, structure, acts, outcome), Figures 3 and 4 of what
+    the child learned, the Figure 5 analogue (fig5_timeline.png) and child_camera.gif."""
+    import json
+    from pathlib import Path
+
+    from .errors import SeriateError
+    from .imitation.figures import camera_animation, timeline_figure
+    from .model.figures import write_figures
+
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        out = [folder / "episode.json"]
+        out[0].write_text(json.dumps({
+            **res.row(),
+            "goals": [g.describe() for g in res.learned.goals],
+            "commands": [{"t": round(c.t, 3), "words": c.words(), "ok": ok, "primitives": p}
+                         for c, ok, p in res.commands],
+            "acts": [{"method": a.method, "unit": list(a.unit), "recipient": a.recipient,
+                      "relation": a.relation, "criteria": a.criteria} for a in res.acts],
+            "final_state": res.final.to_dict() if res.final is not None else None,
+            "demo_time": res.demo_time, "imitation_time": res.imitation_time,
+            "timings": {**res.timings.__dict__, "ik_and_control": res.timings.ik_and_control},
+            "lost_frames": res.lost_frames,
+        }, indent=1) + "\n")
+    except OSError as exc:
+        raise SeriateError(f"cannot write {str(folder)!r}: {exc.strerror}") from None
+    out += write_figures(res.learned.structure, folder)
+    if res.retrieval_log:
+        out.append(timeline_figure(res.retrieval_log, res.learned.goals, folder / "fig5_timeline.png",
+                                   f"{res.model}, {res.n_cups} cups, seed {res.seed}: {res.actions_text()}"[:160]))
+    if res.images:
+        out.append(camera_animation(res.images, folder / "child_camera.gif"))
+    return out

@@ -199,6 +199,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--stream", default=None, metavar="FILE",
                         help="learn from this recorded FeatureFrame stream (.npz) instead of a live "
                              "demonstration; the cups are then handed over rescrambled")
+    parser.add_argument("--figures", action="store_true",
+                        help="per episode, write <model>-seed<seed>/: episode.json, Figures 3, 4 and the "
+                             "Figure 5 timeline, child_camera.gif")
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="run folder (default runs/experiment-<timestamp>/); re-use it to resume")
@@ -209,7 +212,7 @@ def run(args) -> int:
 
     models = parse_models(args.models)
     k = check_k(args.episodes)
-    from ..episode import run_episode
+    from ..episode import run_episode, write_outputs
 
     if args.stream is not None:
         from ..vision.stream import read_meta
@@ -227,8 +230,11 @@ def run(args) -> int:
             cache.clear()
             cache["seed"] = seed
         try:
-            return run_episode(cfg, model, seed, rescramble=args.rescramble, cache=cache,
-                               stream=args.stream).row()
+            res = run_episode(cfg, model, seed, rescramble=args.rescramble, cache=cache,
+                              stream=args.stream, keep_images=args.figures)
+            if args.figures:
+                write_outputs(res, folder / f"{model}-seed{seed}")
+            return res.row()
         except SeriateError as exc:  # one episode's failure (a layout, a solver) is a row, not the end
             return {"model": model, "seed": seed, "n_cups": cfg.world.n_cups, "rescramble": args.rescramble,
                     "complete": False, "acts": 0, "error": str(exc)[:300]}

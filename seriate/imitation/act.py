@@ -17,6 +17,7 @@ The executor keeps the child's proprioception: which cup each hand grips, whethe
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Callable
 
 import numpy as np
@@ -34,6 +35,7 @@ class Executor:
     def __init__(self, scene, cfg: ImitationConfig, control: ControlConfig | None = None,
                  on_step: list[Callable] | None = None):
         self.scene, self.cfg = scene, cfg
+        control = dataclasses.replace(control or ControlConfig(), orientation_cost=cfg.orientation_cost)
         self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, CONTROL_STEPS, on_step)
         self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
         self.shaped = {"left": False, "right": False}
@@ -75,6 +77,7 @@ class Executor:
         if cmd.action == "grasp":
             ok = run(prim.reach(self.servo, side, grasp_pt, c.hand_duration, c.reach_tolerance, c.segment_timeout))
             cup = self.scene.cup(perception.seen_id(cmd.target))
+            self._settle(side)
             if not (ok and self._palm_at_rim(side, cup)):
                 done.append("grasp: the hand is not at the cup")
                 self.shaped[side] = False
@@ -84,6 +87,18 @@ class Executor:
                 self.held[side] = cmd.target
             return ok, done
         return self._carry(cmd, perception, geometry_memory, done)
+
+    def _settle(self, side: str) -> None:
+        """Hold still until the hand is where it was commanded (rotation within
+        ``settle_angle``), at most ``settle_time``: a grasp fixes the cup at the hand's pose."""
+        c, servo = self.cfg, self.servo
+        for _ in range(max(1, int(round(c.settle_time / servo.dt)))):
+            R_ref = servo.palm_reference(side)[1]
+            R_act = servo.palm_measured(side)[1]
+            cosang = 0.5 * (float(np.trace(R_ref @ R_act.T)) - 1.0)
+            if np.arccos(np.clip(cosang, -1.0, 1.0)) <= c.settle_angle:
+                return
+            servo.hold(servo.dt)
 
     def _palm_at_rim(self, side: str, cup) -> bool:
         """The physics: is the palm at the cup's rim, so that a grasp can close?"""
@@ -114,13 +129,19 @@ class Executor:
         carry_z = max(float(np.max(tops)) if tops.size else r_centre[2], held_pos[2]) + c.carry_clearance
         bottom = r_centre[2] - r_height / 2
         seat = np.array([r_centre[0], r_centre[1], bottom + FLOOR + c.release_clearance])
-        inside = tuple(self.scene.cup(perception.seen_id(k)) for k in self._unit(cmd.target, perception))
-        ok = (run_all(done, prim.carry(servo, side, np.array([held_pos[0], held_pos[1], carry_z]), c.hand_duration,
-                                       c.reach_tolerance, c.segment_timeout, "lift"))
-              and run_all(done, prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
-                                           c.reach_tolerance, c.segment_timeout))
-              and run_all(done, prim.carry(servo, side, seat, c.hand_duration, c.reach_tolerance,
-                                           c.segment_timeout, "lower", stop_on_contact=True, carrying=inside)))
+        inside = self._riding(cup)
+        ok = run_all(done, prim.carry(servo, side, np.array([held_pos[0], held_pos[1], carry_z]), c.hand_duration,
+                                      c.reach_tolerance, c.segment_timeout, "lift"))
+        over = prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
+                          c.reach_tolerance, c.segment_timeout)
+        ok = run_all(done, over) and ok
+        if not over.ok and over.remaining > c.put_down_distance:  # not over the recipient: put it down here
+            here, _ = self.scene.cup_pose(cup)
+            seat = np.array([here[0], here[1], self.scene.table_top_z + c.release_clearance])
+            ok = False
+        # never let go in the air: lower until the cup meets something, then release
+        ok = run_all(done, prim.carry(servo, side, seat, c.hand_duration, c.reach_tolerance, c.segment_timeout,
+                                      "lower", stop_on_contact=True, carrying=inside)) and ok
         run_all(done, prim.release(servo, side))
         self.held[side] = None
         self.shaped[side] = False
@@ -130,13 +151,22 @@ class Executor:
                                  c.reach_tolerance, c.segment_timeout))
         return ok and ok_recipient, done
 
-    @staticmethod
-    def _unit(target: str, perception) -> list[str]:
-        """Learned cups the child believes are inside the target (its perceived structure)."""
-        pc = perception.last_percept
-        if pc is None:
-            return []
-        return [k for k in pc.tree(target) if k != target]
+    def _riding(self, cup) -> tuple:
+        """The cups riding in the held cup: touching it (or them) while it hangs in the air. Their
+        contact is felt all along, so lowering stops only on a new contact (the hand's touch)."""
+        import pybullet as p
+
+        c = self.scene.client
+        bodies = {k.body_id: k for k in self.scene.cups}
+        riding, todo = set(), [cup.body_id]
+        while todo:
+            b = todo.pop()
+            for cp in p.getContactPoints(bodyA=b, physicsClientId=c):
+                o = cp[2]
+                if o in bodies and o != cup.body_id and o not in riding:
+                    riding.add(o)
+                    todo.append(o)
+        return tuple(bodies[b] for b in riding)
 
 
 def run_all(done: list[str], r: prim.PrimitiveResult) -> bool:

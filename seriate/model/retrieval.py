@@ -5,7 +5,9 @@
 precede it are read from the structure: the CAs of the same step (made after the previous
 target state) for shaping the hand, grasping and carrying. The grasp CA's cups are the moved
 unit (when no grasp event was learned, the last CA of that step in which the hand was with part
-of the target state's cups); the target state's other cups are the recipient. A :class:`Goal` keeps the CA indices of
+of the target state's cups). The recipient is the cup the unit went into (the smallest larger
+cup of the target state; a cup that only stood next to it is co-located but not combined) with
+the cups combined with it before. A target state seen again with the same unit is one goal. A :class:`Goal` keeps the CA indices of
 each node and the precedence weight of each link (learned ``W_P``, normalised by the strongest
 link; a link that construction order implies but learning left below ``theta_w`` gets
 ``w_floor``: "precedence is encoded in the relative order between the construction of the CAs").
@@ -62,6 +64,7 @@ from .units import F_mem, H_threshold
 CHAIN = ("shape", "grasp", "carry", "nest")
 SHAPE, GRASP, CARRY, NEST = range(4)
 TARGET_KINDS = ("nest", "contact")
+NEST_WAIT = 10  # retrieval ticks after a carry within which its target state must be perceived
 
 
 @dataclass(frozen=True)
@@ -116,11 +119,9 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
         targets = [i for i in hidden if structure.kinds[i] == "contact" and len(_cups(structure, i, cup_ids)) >= 2]
     by_size = lambda names: tuple(sorted(names, key=lambda c: -sizes.get(c, 0.0)))  # noqa: E731
     goals: list[Goal] = []
-    prev_t, prev_cups = -math.inf, frozenset()
+    prev_t, prev_unit, combined = -math.inf, frozenset(), set()
     for i in sorted(targets, key=lambda i: (t[i], i)):
         cups = _cups(structure, i, cup_ids)
-        if cups <= prev_cups:  # the same target state seen again (or part of it)
-            continue
         window = [j for j in hidden if prev_t <= t[j] <= t[i] and j != i]
         grasps = [j for j in window if structure.kinds[j] == "grasp" and _has_hand(structure, j, cup_ids)
                   and 0 < len(_cups(structure, j, cup_ids)) and _cups(structure, j, cup_ids) < cups]
@@ -134,9 +135,18 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
             continue
         g = max(grasps, key=lambda j: (Wn[j, i], t[j]))
         unit = _cups(structure, g, cup_ids)
-        recipient = cups - unit
-        if not recipient:
+        if unit == prev_unit:  # the same step seen again
             continue
+        top = by_size(unit)[0]
+        # the cup it went into: the smallest larger one of the target state (else, a tower, the
+        # largest); cups merely standing next to it belong to the recipient only once combined
+        rest = [c for c in cups - unit]
+        larger = [c for c in rest if sizes.get(c, 0.0) > sizes.get(top, 0.0)]
+        into = min(larger, key=lambda c: sizes.get(c, 0.0)) if larger else (
+            max(rest, key=lambda c: sizes.get(c, 0.0)) if rest else None)
+        if into is None:
+            continue
+        recipient = frozenset({into} | {c for c in rest if c in combined})
         g_t = min(t[j] for j in grasps if _cups(structure, j, cup_ids) == unit)
         shapes = tuple(j for j in window if t[j] <= g_t and _has_hand(structure, j, cup_ids)
                        and (structure.kinds[j] == "shape" or structure.kinds[j] == "rotate"))
@@ -150,7 +160,8 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
             links.append(w if w > cfg.theta_w else cfg.w_floor)
         goals.append(Goal(len(goals), cas, tuple(links), by_size(unit), by_size(recipient),
                           float(structure.V[i]), float(t[i])))
-        prev_t, prev_cups = t[i], cups
+        prev_t, prev_unit = t[i], unit
+        combined |= set(unit) | {into}
     return goals
 
 
@@ -280,6 +291,7 @@ class Intention:
     recipient: str | None
     hand: str
     carried: bool = False  # a carry was commanded: the act is over once the arm is free again
+    waited: int = 0  # ticks since the arm was free again after the carry
 
 
 class Retrieval:
@@ -318,10 +330,13 @@ class Retrieval:
         self.strength = s / scale + cfg.goal_noise * self.rng.standard_normal(s.size)
 
     # -- choosing what to do --------------------------------------------------------------------
-    def _nearest_hand(self, pc: Percept, c: str) -> str:
-        p = pc.position.get(c)
-        if p is None or not np.all(np.isfinite(p)):
+    def _nearest_hand(self, pc: Percept, c: str, recipient: str | None = None) -> str:
+        """The hand nearest the act: the midpoint of target and recipient (least effort)."""
+        pts = [pc.position.get(x) for x in (c, recipient) if x is not None]
+        pts = [p for p in pts if p is not None and np.all(np.isfinite(p))]
+        if not pts:
             return "right"
+        p = np.mean(pts, axis=0)
         return min(pc.hands, key=lambda s: float(np.linalg.norm(pc.hands[s][:2] - p[:2])))
 
     def _choose(self, pc: Percept) -> Intention | None:
@@ -333,7 +348,7 @@ class Retrieval:
             if not self.plan:
                 return None
             g = self.plan[0]
-            return Intention(g, g.k, g.top, g.into, self._nearest_hand(pc, g.top))
+            return Intention(g, g.k, g.top, g.into, self._nearest_hand(pc, g.top, g.into))
         if self.model == "callback":
             order = sorted((g for g in self.goals if g.k not in self.given_up and g.k not in self.done),
                            key=lambda g: -self.strength[g.k])
@@ -341,7 +356,7 @@ class Retrieval:
                 if _satisfied(pc.parent, g):
                     continue
                 if pc.alone(g.top) and g.into in pc.parent and g.into not in pc.tree(g.top):
-                    return Intention(g, g.k, g.top, g.into, self._nearest_hand(pc, g.top))
+                    return Intention(g, g.k, g.top, g.into, self._nearest_hand(pc, g.top, g.into))
                 self.given_up.add(g.k)  # postponed: its target is not an object it can act on
             return None
         # forward: as many acts as target states were learned, bound by saliency
@@ -360,7 +375,7 @@ class Retrieval:
         rec = min(others, key=lambda c: float(np.linalg.norm(pc.position[c][:2] - pc.position[target][:2])))
         self.forward_acts += 1
         proto = self.goals[min(self.forward_acts - 1, len(self.goals) - 1)] if self.goals else None
-        return Intention(proto, -1 if proto is None else proto.k, target, rec, self._nearest_hand(pc, target))
+        return Intention(proto, -1 if proto is None else proto.k, target, rec, self._nearest_hand(pc, target, rec))
 
     # -- eqs. 16 and 17 ---------------------------------------------------------------------------
     def _feature_satisfaction(self, pc: Percept) -> np.ndarray:
@@ -432,7 +447,9 @@ class Retrieval:
         if it is not None and self.S_F[it.k, NEST] > 0:
             self._achieved(it)  # the target state is there: the goal is satisfied
         elif it is not None and it.carried and not busy:
-            self.failed()  # the act is over and the target state did not come about
+            it.waited += 1  # the act is over: does the target state come about?
+            if it.waited > NEST_WAIT:
+                self.failed()
         elif it is not None:
             k = it.k
             sub = (self.S_F[k] == 0) & ((self.V[k] > cfg.theta_active) | (SAO[k] > 0))

@@ -1,7 +1,8 @@
 """Retrieval of the time structure (section 5.4.1, eqs. 16, 17) under the three models of section 7.
 
-**Goals.** The target states of the task are the hidden CAs of the nested state ("nest", or
-"contact" of cups when no cup vanished). For each, in order of construction, the sub-goals that
+**Goals.** The target states of the task are the hidden CAs of the nested state: "nest" (a cup
+vanished into another) and "contact" (the carried cup met the recipient; the only trace of a
+step in which the nested cup stayed in view). For each, in order of construction, the sub-goals that
 precede it are read from the structure: the CAs of the same step (made after the previous
 target state) for shaping the hand, grasping and carrying. The grasp CA's cups are the moved
 unit (when no grasp event was learned, the last CA of that step in which the hand was with part
@@ -114,9 +115,7 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
     Wn = W / wmax
     t = np.asarray(structure.created_t, dtype=float)
     hidden = [i for i in range(m) if not structure.visible[i]]
-    targets = [i for i in hidden if structure.kinds[i] == "nest" and len(_cups(structure, i, cup_ids)) >= 2]
-    if not targets:
-        targets = [i for i in hidden if structure.kinds[i] == "contact" and len(_cups(structure, i, cup_ids)) >= 2]
+    targets = [i for i in hidden if structure.kinds[i] in TARGET_KINDS and len(_cups(structure, i, cup_ids)) >= 2]
     by_size = lambda names: tuple(sorted(names, key=lambda c: -sizes.get(c, 0.0)))  # noqa: E731
     goals: list[Goal] = []
     prev_t, prev_unit, combined = -math.inf, frozenset(), set()

@@ -1,0 +1,61 @@
+"""Wall time of one whole 5-cup episode, headless on one core, against its simulated duration.
+
+The caretaker demonstrates a full seriation, the child watches through its camera (or the
+ground-truth source with --source ground_truth), learns, and imitates with multiple constraint
+satisfaction. The table splits the wall time into physics (PyBullet steps), rendering
+(TinyRenderer), feature extraction, the model (attention, recognition, cell assemblies,
+perception and retrieval) and IK + control (the rest: kinematic solvers, primitives, world
+states). Last line: one JSON object with ratio = wall time / simulated time and target 0.2.
+
+    OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/episode_bench.py [--cups 5] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cups", type=int, default=5)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--model", default="mcs", choices=("forward", "callback", "mcs"))
+    ap.add_argument("--source", default="camera", choices=("camera", "ground_truth"))
+    args = ap.parse_args(argv)
+    if hasattr(os, "sched_setaffinity"):
+        try:
+            os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
+        except OSError:
+            pass
+    from seriate.config import load_config
+    from seriate.episode import run_episode
+
+    cfg = load_config(None, {"world.n_cups": args.cups, "camera.source": args.source})
+    res = run_episode(cfg, args.model, args.seed)
+    t = res.timings
+    sim = res.simulated_time
+    rows = [("physics", t.physics), ("rendering", t.rendering), ("features", t.features),
+            ("model", t.model), ("IK + control", t.ik_and_control), ("total", t.total)]
+    print(f"episode: {args.cups} cups, seed {args.seed}, {args.model}, {args.source}: "
+          f"{sim:.1f} s simulated (demonstration {res.demo_time:.1f} s, imitation {res.imitation_time:.1f} s)")
+    print(f"outcome: {'complete seriation' if res.complete else 'not complete'}; {res.actions_text()}")
+    print(f"{'stage':<14}{'wall [s]':>10}{'share':>8}{'/ sim':>8}")
+    for name, v in rows:
+        print(f"{name:<14}{v:>10.2f}{v / t.total if t.total else 0:>8.2f}{v / sim if sim else 0:>8.3f}")
+    ratio = t.total / sim if sim else float("inf")
+    print(json.dumps({"benchmark": "episode_bench", "cups": args.cups, "source": args.source,
+                      "simulated_s": round(sim, 3), "wall_s": round(t.total, 3),
+                      "physics_s": round(t.physics, 3), "rendering_s": round(t.rendering, 3),
+                      "features_s": round(t.features, 3), "model_s": round(t.model, 3),
+                      "ik_control_s": round(t.ik_and_control, 3), "complete": res.complete,
+                      "ratio": round(ratio, 4), "target": 0.2}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

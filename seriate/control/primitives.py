@@ -106,10 +106,14 @@ class MotorServo:
         self.control_steps = control_steps
         self.dt = control_steps * scene.dt  # [s] control period
         self.q_ref = scene.joint_positions(robot, self.names)  # commanded configuration [rad]
-        # the posture task pulls towards the start posture (not mid-range): no drift into limits
+        # each step's posture reference is where the arm is: the posture task then only damps
+        # the step (least motion), it never pulls the null space towards a far posture in one
+        # step when the task errors, and with them the Levenberg-Marquardt damping, vanish
         index = {n: i for i, n in enumerate(self.names)}
-        for s in (*self.solvers.values(), self.gaze_solver):
-            s.q_posture = np.array([self.q_ref[index[j]] for j in s.controlled_joints])
+        self._posture_index = {
+            id(s): np.array([index[j] for j in s.controlled_joints])
+            for s in (*self.solvers.values(), self.gaze_solver)
+        }
         self.gaze: Callable[[], np.ndarray | None] = lambda: None
         self.on_step = list(on_step or [])
         self._palm_ids = {s: self.model.frame_id(PALM_LINK[s]) for s in ("left", "right")}
@@ -146,18 +150,23 @@ class MotorServo:
             gaze_point=None if g is None else self.body.to_base(g),
         )
         if side is not None and (position is not None or rotation is not None):
-            r = self.solvers[side].step(self.q_ref, targets, self.dt)
+            r = self._step(self.solvers[side], targets)
         elif g is not None:
-            r = self.gaze_solver.step(self.q_ref, Targets(gaze_point=targets.gaze_point), self.dt)
+            r = self._step(self.gaze_solver, Targets(gaze_point=targets.gaze_point))
         else:
             r = StepResult(q=self.q_ref, dq=np.zeros(len(self.names)))
+        dq = (r.q - self.q_ref) / self.dt  # [rad/s] the reference's velocity over this step
         self.q_ref = r.q
         self.last = r
-        self.scene.command(self.robot, self.names, self.q_ref)
+        self.scene.command(self.robot, self.names, self.q_ref, dq)
         self.scene.step(self.control_steps)
         for f in self.on_step:
             f(self.scene)
         return r
+
+    def _step(self, solver, targets: Targets) -> StepResult:
+        solver.q_posture = self.q_ref[self._posture_index[id(solver)]]
+        return solver.step(self.q_ref, targets, self.dt)
 
     def hold(self, duration: float) -> None:
         """Keep the arms still for ``duration`` [s] (the gaze still follows)."""

@@ -168,8 +168,10 @@ class Scene:
         return np.array([s[0] for s in states])
 
     # -- actuation --------------------------------------------------------------------------
-    def command(self, robot: str, names: tuple[str, ...], q: np.ndarray) -> None:
-        """Position-control targets [rad] for the joints ``names`` of ``robot``."""
+    def command(self, robot: str, names: tuple[str, ...], q: np.ndarray, dq: np.ndarray | None = None) -> None:
+        """Position-control targets [rad] (and target velocities [rad/s], default 0) for the
+        joints ``names`` of ``robot``. With the velocity of the reference the servo follows a
+        moving reference smoothly instead of braking towards each new target."""
         body = self.robots[robot]
         n = len(names)
         p.setJointMotorControlArray(
@@ -177,6 +179,7 @@ class Scene:
             [body.joint_index[j] for j in names],
             p.POSITION_CONTROL,
             targetPositions=[float(x) for x in q],
+            targetVelocities=[0.0] * n if dq is None else [float(x) for x in dq],
             forces=[body.max_force[j] for j in names],
             positionGains=[self.cfg.motor_gain] * n,
             velocityGains=[self.cfg.motor_damping] * n,

@@ -92,15 +92,20 @@ class RecognitionConfig:
         0.25, lo=0.0, hi=5.0, unit="s",
         doc="an event is integrated this long from its onset before a CA copies the new state",
     )
+    contact_window: float = param(
+        0.05, lo=0.0, hi=5.0, unit="s",
+        doc="objects meeting, parting or nesting are integrated this long before a CA copies the state",
+    )
     event_memory: float = param(
         1.2, lo=0.0, hi=10.0, unit="s",
         doc="an event not seen by the focus this long after its onset is lost",
     )
 
     def check(self) -> None:
-        if self.event_memory < self.event_window:
-            raise ConfigError(f"model.recognition.event_memory = {self.event_memory} s must be at least "
-                              f"model.recognition.event_window = {self.event_window} s")
+        for name in ("event_window", "contact_window"):
+            if self.event_memory < getattr(self, name):
+                raise ConfigError(f"model.recognition.event_memory = {self.event_memory} s must be at least "
+                                  f"model.recognition.{name} = {getattr(self, name)} s")
 
 
 @dataclass

@@ -5,23 +5,23 @@
 The model reads only the frames (never the simulator), so it runs alike on a live camera stream,
 the ground-truth source, a recorded file or a scripted stream.
 
-When a CA is made: at the first sight of each object (the first parsing of the scene), a
-*visible* CA for its subnetwork; afterwards a *hidden* CA whenever an event detected in a
-subnetwork (5.3.1) is seen by the focus, i.e. the focused object is one of its members or within
-``focus_radius`` of one. An event is integrated over ``event_window`` seconds from its onset
-(the events that follow within the window are part of it, and the CA copies the state at the end
-of the window, not the first frames of a change); it is lost if the focus has not seen it within
-``event_memory`` seconds. Objects coming into contact, parting or one disappearing into
-another always make a new CA (6.2: "whenever two objects come into contact, a new representation
-(CA) of the event is constructed"); a feature event makes one only if no CA with the same members,
-at that place, is satisfied by the new state already, and if no CA of its kind and members was
-made since the subnetwork last changed (a movement that speeds up and slows down, or a cup carried
-in jerks, is one event, not one per threshold crossing). Its kind, from the event and the members (for reading only):
-nest (a cup vanished into another), grasp (a hand and one cup came together), contact (other
-objects came together), release (objects parted), shape (rotation of a hand alone), reach (motion of a hand
-alone, or of a hand and not its cups), carry (a hand moving cups), lower (a hand moving cups
-while touching another cup, the recipient), move (cups moving without a hand), rotate (rotation
-of anything else), change (any other feature).
+When a CA is made: at the first sight of each object (the first parsing of the scene), a *visible*
+CA for its subnetwork; afterwards a *hidden* CA whenever an event detected in a subnetwork (5.3.1)
+is seen by the focus, i.e. the focused object is one of its members or within ``focus_radius`` of
+one. An event is integrated over ``event_window`` seconds from its onset (``contact_window`` for
+objects meeting, parting or nesting): the events that follow within the window are part of it, and
+the CA copies the state at the end of the window, not the first frames of a change. It is lost if
+the focus has not seen it within ``event_memory`` seconds. Objects coming into contact, parting or
+one disappearing into another always make a new CA (6.2: "whenever two objects come into contact, a
+new representation (CA) of the event is constructed"); a feature event makes one only if no CA with
+the same members, at that place, is satisfied by the new state already, and if no CA of its kind
+and members was made since the subnetwork last changed (a movement that speeds up and slows down,
+or a cup carried in jerks, is one event, not one per threshold crossing). Its kind, from the event
+and the members (for reading only): nest (a cup vanished into another), grasp (a hand came to
+cups), contact (cups came to cups, or other objects together), release (objects parted), shape
+(rotation of a hand alone), reach (motion of a hand alone, or of a hand and not its cups), carry (a
+hand moving cups), lower (a hand moving cups while touching another cup, the recipient), move (cups
+moving without a hand), rotate (rotation of anything else), change (any other feature).
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ from .assemblies import KINDS, STATE_NAMES, CellAssemblies
 from .attention import NO_FOCUS, Attention, AttentionState
 from .config import ModelConfig
 from .errors import StreamError
-from .recognition import (EV_CONTACT, EV_DISAPPEAR, EV_SEPARATION, F_MOTION, F_ROTATION, OUTSIDE,
-                          ObjectRecognition, Recognition)
+from .recognition import (EV_CONTACT, EV_DISAPPEAR, EV_SEPARATION, EV_STACK, F_MOTION, F_ROTATION,
+                          OUTSIDE, ObjectRecognition, Recognition)
 from .structure import LearnedStructure, Trace
 from .weights import SaliencyWeights, solve_weights
 
@@ -51,7 +51,7 @@ def event_kind(cause: int, features: np.ndarray, is_hand: np.ndarray, is_cup: np
     if cause & EV_DISAPPEAR:
         return "nest"
     if cause & EV_CONTACT:
-        return "grasp" if hands and (is_cup & visible).sum() == 1 else "contact"
+        return "grasp" if hands and cups and not cause & EV_STACK else "contact"
     if cause & EV_SEPARATION:
         return "release"
     if hands and not cups:
@@ -152,7 +152,8 @@ class Observer:
         self.pending_t[stale] = -np.inf
         opening = ev & (self.pending_t == -np.inf)
         self.pending_t[opening] = t
-        gather = ev & (t - self.pending_t <= cfg.event_window)
+        structural = (rec.events & (EV_CONTACT | EV_SEPARATION | EV_DISAPPEAR)) != 0
+        gather = ev & ((t - self.pending_t <= cfg.event_window) | structural)  # never lose a meeting
         self.pending_cause[gather] |= rec.events[gather]
         self.pending_features[gather] |= rec.feature_events[gather]
 
@@ -167,7 +168,9 @@ class Observer:
 
     def _consume(self, rec: Recognition, in_focus: np.ndarray, t: float, drive: np.ndarray) -> None:
         cfg = self.cfg.recognition
-        live = (self.pending_t <= t - cfg.event_window) & (rec.net != OUTSIDE) & in_focus
+        structural = (self.pending_cause & (EV_CONTACT | EV_SEPARATION | EV_DISAPPEAR)) != 0
+        due = self.pending_t <= t - np.where(structural, cfg.contact_window, cfg.event_window)
+        live = due & (self.pending_t > -np.inf) & (rec.net != OUTSIDE) & in_focus
         for l in np.flatnonzero(live):
             mem = rec.members(l)
             if not (self.pending_t[mem] > -np.inf).any():

@@ -38,8 +38,10 @@ def read_order(W: np.ndarray, tol: float = 1e-12) -> np.ndarray:
     The net links D = W - W^T form a directed graph (a -> b where D[a, b] > tol). Links are taken
     strongest first, each one kept unless it closes a cycle with those already kept (a greedy
     feedback-arc set: a fluctuating order loses to a systematic one), and the kept graph is sorted
-    topologically; among assemblies free at once, the one with the largest net outgoing weight
-    comes first. Returns indices into W, first first.
+    topologically from the end, each assembly placed as late as its successors allow (an
+    assembly with no predecessor, an accidentally perceived event, then sits just before what it
+    precedes, not at the start); among assemblies free at once the one with the smallest net
+    outgoing weight goes last. Returns indices into W, first first.
     """
     m = W.shape[0]
     D = W - W.T
@@ -55,13 +57,13 @@ def read_order(W: np.ndarray, tol: float = 1e-12) -> np.ndarray:
         src = reach[:, a]  # everything reaching a now reaches all that b reaches
         reach[np.ix_(src, reach[b])] = True
     balance = D.sum(axis=1)
-    indeg = kept.sum(axis=0)
+    outdeg = kept.sum(axis=1)
     done = np.zeros(m, bool)
     out = []
-    for _ in range(m):
-        free = np.flatnonzero(~done & (indeg == 0))
-        x = int(free[np.argmax(balance[free])])
+    for _ in range(m):  # from the end: each assembly as late as its successors allow
+        free = np.flatnonzero(~done & (outdeg == 0))
+        x = int(free[np.argmin(balance[free])])
         out.append(x)
         done[x] = True
-        indeg -= kept[x]
-    return np.array(out, int)
+        outdeg -= kept[:, x]
+    return np.array(out[::-1], int)

@@ -11,16 +11,17 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   eq. 12, dw^OR = eta_OR (V^F - w^OR);
 - presence: an object unseen for less than ``vanish_time`` is still there with its last seen
   features and position (an arm passing in front of a cup does not take it away);
-- subnetworks: a hand and the object nearest to it within ``colocation_radius`` (the cup it
-  holds, not also that cup's neighbour), and cups closer than ``cup_radius`` (a cup standing in
-  another; neighbours on the table are not), form one subnetwork (transitively). A cup that disappears next to a visible cup is
-  *inside* it (nested): it stays a member of its container's subnetwork, moving with it, until it
-  is seen again. An object that disappears next to something else (a cup under the caretaker's
-  hand) is *hidden* there: it stays where it was last seen, a member of that object's
-  subnetwork while that object is next to it; a hidden cup whose hider comes to touch a visible
-  cup (lowered into it) is then inside that cup. Appearing and vanishing are not feature events
-  (the features of an unseen object are unknown); a subnetwork's structural events are contact
-  (objects join), separation (objects part) and disappearance (a cup nested into one of its cups).
+- subnetworks: a hand and the object nearest to it within ``colocation_radius`` (the cup it holds,
+  not also that cup's neighbour), and cups closer than ``cup_radius`` (a cup standing in another;
+  neighbours on the table are not), form one subnetwork (transitively). A cup that disappears
+  next to a visible cup is *inside* it (nested): it stays a member of its container's subnetwork,
+  moving with it, until it is seen again. An object that disappears next to something else (a cup
+  under the caretaker's hand) is *hidden* there: it stays where it was last seen, a member of
+  that object's subnetwork while that object is next to it; a hidden cup whose hider comes to
+  touch a visible cup (lowered into it) is then inside that cup. Appearing and vanishing are not
+  feature events (the features of an unseen object are unknown); a subnetwork's structural events
+  are contact (objects join), separation (objects part) and disappearance (a cup nested into one
+  of its cups).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ F_ROTATION, F_MOTION = OR_FEATURES.index("rotation"), OR_FEATURES.index("motion"
 OUTSIDE = -1
 
 # Event causes (bit flags per object and tick).
-EV_FEATURE, EV_CONTACT, EV_SEPARATION, EV_DISAPPEAR = 1, 2, 4, 8
+EV_FEATURE, EV_CONTACT, EV_SEPARATION, EV_DISAPPEAR, EV_STACK = 1, 2, 4, 8, 16  # EV_STACK: cups met cups
 
 
 def feature_units(units: np.ndarray) -> np.ndarray:
@@ -120,8 +121,10 @@ class ObjectRecognition:
                 continue
             d2 = np.sum((np.where(visible[:, None], positions, np.inf) - p) ** 2, axis=1)
             cand = visible & (d2 < r2)
-            cups = visible & self.is_cup & (d2 < self.cfg.cup_radius**2)
-            if self.is_cup[l] and cups.any():  # a cup disappearing into another: nested
+            was_with = (self.net == self.net[l]) & (self.net >= 0)  # its subnetwork a tick ago
+            cups = visible & self.is_cup & (was_with | (d2 < self.cfg.cup_radius**2))
+            cups[l] = False
+            if self.is_cup[l] and cups.any():  # a cup vanishing on another cup: nested in it
                 c = int(np.flatnonzero(cups)[np.argmin(d2[cups])])
                 self.inside[l] = c
                 if self.seen_in[l] != c:  # not a cup seen inside it, hidden again
@@ -131,22 +134,17 @@ class ObjectRecognition:
                 self.held_at[l] = p
         return nests
 
-    def _lowered(self, visible: np.ndarray, positions: np.ndarray) -> list[int]:
-        """A hidden cup whose hider (the hand over it) now touches a visible cup is in that cup."""
-        r2 = self.cfg.colocation_radius**2
+    def _lowered(self, visible: np.ndarray, net: np.ndarray) -> list[int]:
+        """A hidden cup whose hider (the hand over it) is now with a visible cup is in that cup."""
         nests = []
-        for l in np.flatnonzero(self.hider >= 0):
+        for l in np.flatnonzero((self.hider >= 0) & self.is_cup):
             h = self.hider[l]
-            if not visible[h]:
-                self.hider[l] = OUTSIDE
-                continue
-            if not self.is_cup[l]:
-                continue
-            d2 = np.sum((np.where(visible[:, None], positions, np.inf) - positions[h]) ** 2, axis=1)
-            cups = visible & self.is_cup & (d2 < r2)
+            cups = visible & self.is_cup & (net == net[h]) & (net[h] >= 0)
+            cups[l] = False
             if cups.any():
-                c = int(np.flatnonzero(cups)[np.argmin(d2[cups])])
+                c = int(np.flatnonzero(cups)[0])
                 self.inside[l], self.hider[l] = c, OUTSIDE
+                net[l] = net[c]
                 if self.seen_in[l] != c:
                     nests.append(c)
         return nests
@@ -205,8 +203,7 @@ class ObjectRecognition:
         self.inside[visible] = OUTSIDE
         self.hider[visible] = OUTSIDE
         nests = self._hide(vanished, visible, positions) if vanished.any() else []
-        if (self.hider >= 0).any():
-            nests += self._lowered(visible, positions)
+        self.hider[(self.hider >= 0) & ~visible[np.maximum(self.hider, 0)]] = OUTSIDE  # hider gone
         # positions: seen; nested: the container's (transitively); hidden by a hand: where last seen
         pos = np.where(visible[:, None], positions, np.nan)
         nested = self.inside >= 0
@@ -235,6 +232,8 @@ class ObjectRecognition:
             net[l] = net[h] if near else OUTSIDE
         if nested.any():
             net[nested] = net[root[nested]]
+        if (self.hider >= 0).any():
+            nests += self._lowered(visible, net)
         kept = self.seen_in >= 0
         if kept.any():  # a cup seen apart from the cup it was in is out of it
             c = np.maximum(self.seen_in, 0)
@@ -248,9 +247,14 @@ class ObjectRecognition:
             steady = now_in & was_in & ~flipped
             same_now = (net[:, None] == net[None, :]) & now_in[:, None]
             same_was = (was[:, None] == was[None, :]) & was_in[:, None]
-            joined = (same_now & ~same_was & steady[None, :]).any(axis=1) & steady
+            met = same_now & ~same_was & steady[None, :] & steady[:, None]  # pairs that came together
+            joined = met.any(axis=1)
             parted = (same_was & ~same_now & steady[None, :]).any(axis=1) & steady
-            events = events | np.where(joined, EV_CONTACT, 0) | np.where(parted, EV_SEPARATION, 0)
+            cups_met = np.zeros(len(net), bool)
+            for l in np.flatnonzero((met & self.is_cup[:, None] & self.is_cup[None, :]).any(axis=1)):
+                cups_met |= net == net[l]
+            events = (events | np.where(joined, EV_CONTACT, 0) | np.where(parted, EV_SEPARATION, 0)
+                      | np.where(cups_met, EV_STACK, 0))
             for c in nests:
                 if net[c] != OUTSIDE:
                     events[net == net[c]] |= EV_DISAPPEAR

@@ -109,7 +109,7 @@ def test_bad_inputs_raise_control_errors():
 
 
 def test_a_solver_failure_becomes_a_control_error():
-    robot, arm, ctl = _panda(osqp_max_iter=10)
+    robot, arm, ctl = _panda(osqp_max_iter=10, active_set_iterations=0)  # every step through the backend
     q = _home(robot, ctl)
 
     class Broken:

@@ -41,6 +41,11 @@ class ControlConfig:
     limit_tolerance: float = param(
         1e-6, lo=0.0, hi=0.1, unit="rad", doc="how far outside its limits a joint counts as inside"
     )
+    active_set_iterations: int = param(
+        4, lo=0, hi=100,
+        doc="iterations of the exact warm-started active-set solve tried before the QP backend "
+        "(0: every step through the backend)",
+    )
     osqp_eps: float = param(1e-8, lo=1e-12, hi=1e-2, doc="OSQP absolute and relative tolerance")
     osqp_max_iter: int = param(1000, lo=10, hi=100000, doc="OSQP iteration limit per step")
     position_tolerance: float = param(1e-3, lo=0.0, lo_open=True, unit="m", doc="hand position counted as reached")

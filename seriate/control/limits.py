@@ -10,6 +10,7 @@ that pushes it back inside at no more than its velocity limit. Always
 from __future__ import annotations
 
 import numpy as np
+from numpy._core.umath import clip as _clip  # the ufunc behind np.clip, without its ~1 us wrapper
 
 
 def step_box(
@@ -41,8 +42,7 @@ def step_box_into(q: np.ndarray, q_lim: np.ndarray, step_max: np.ndarray, gain: 
     """
     np.subtract(q_lim, q, out=box)
     np.multiply(box, gain, out=box)
-    np.minimum(box, step_max[1], out=box)
-    np.maximum(box, step_max[0], out=box)
+    _clip(box, step_max[0], step_max[1], out=box)
 
 
 def outside(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, tol: float) -> np.ndarray:

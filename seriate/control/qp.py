@@ -20,16 +20,18 @@ from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
+from numpy._core.umath import clip as _clip  # the ufunc behind np.clip, without its ~1 us wrapper
 
 from ..errors import ControlError
 from .base import KinematicSolver, StepResult, Targets
+from .box_qp import ActiveSetSolver
 from .config import ControlConfig
 from .convergence import ConvergenceMonitor, Outcome
 from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
-from .tasks import gaze_angle, gaze_task, orientation_task, pose_task, position_task, posture_task, rotation_angle
+from .tasks import gaze_angle, gaze_task, orientation_task, pose_task, position_task, rotation_angle
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
@@ -103,18 +105,28 @@ class QPController(KinematicSolver):
             self.backend = OSQPWorkspace(n, eps=cfg.osqp_eps, max_iter=cfg.osqp_max_iter)
         else:
             self.backend = QpsolversBackend(cfg.qp_backend, n)
+        # exact shortcut before the backend: the last step's active set, checked (box_qp.py)
+        self._active_set = ActiveSetSolver(n, cfg.active_set_iterations) if cfg.active_set_iterations else None
+        self.backend_steps = 0  # steps solved by the QP backend (the others: by the active set)
         self._shape_q = (model.nq,)
         self._refuse = cfg.outside_limits == "refuse"
         self._q_lim = np.array([self.q_min, self.q_max])  # (2, n) [rad]
         self._box = np.empty((2, n))  # [rad] rows lb, ub of the step
+        self._lb, self._ub = self._box  # views of its rows
+        self._e6 = np.empty(6)  # pose error [m, rad], then cost- and gain-weighted
+        self._e6_pos, self._e6_rot = self._e6[:3], self._e6[3:]
+        self._Jw = np.empty((6, n))  # cost-weighted pose Jacobian
+        self._g = np.empty(n)
         self._dt = _NAN
         self._step_max = np.empty((2, 2, n))  # [rad] -v_max dt (rows of [0]), v_max dt ([1])
         self._H = np.empty((n, n))
+        self._c = np.empty(n)
         self._H_diag = self._H.reshape(-1)[:: n + 1]  # a view of H's diagonal
         self._targets_key: tuple | None = None  # values of the targets last validated
         gain = cfg.task_gain
         self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2 for k in ("position", "orientation", "gaze", "posture")}
         self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)[:, None]  # pose rows
+        self._cost6_gain = self._cost6[:, 0] * cfg.task_gain
         self._k_posture = -self._w2["posture"] * gain  # c = k (q_ref - q) for the posture task
         self._cache_key = b""
         self._cache: tuple = ()
@@ -146,10 +158,8 @@ class QPController(KinematicSolver):
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
         w2 = self._w2
         if hp is not None:
-            e = hp - kin[0][0]
-            ee = float(e @ e)
-            E = w2["position"] * ee
-            pe = math.sqrt(ee)
+            pe = math.dist(hp.tolist() if isinstance(hp, np.ndarray) else hp, kin[0][0].tolist())
+            E = w2["position"] * pe * pe
         if hr is not None:
             re = rotation_angle(kin[0][1], hr)
             E += w2["orientation"] * re * re
@@ -216,14 +226,15 @@ class QPController(KinematicSolver):
         step_box_into(qc, self._q_lim, self._step_max, cfg.limit_gain, box)
 
         # objective 1/2 dq^T H dq + c^T dq: the tasks (cost-weighted), posture and LM damping
-        w2, gain, lm, H = self._w2, cfg.task_gain, cfg.lm_damping, self._H
-        c = posture_task(qc, self.q_posture)
+        w2, gain, lm, H, c = self._w2, cfg.task_gain, cfg.lm_damping, self._H, self._c
+        np.subtract(self.q_posture, qc, out=c)  # posture_task(qc, q_posture), scaled
         c *= self._k_posture
         E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
         first = True
         kin = self._kinematics(q)
         if hp is not None and hr is not None:  # both as one 6-D task, rows weighted by cost
-            E0 += _add_weighted_task(H, c, first, self._cost6, gain, *pose_task(*kin[0], hp, hr))
+            p, R, J6 = kin[0]
+            E0 += self._add_pose_task(H, c, p, R, J6, hp, hr)  # = pose_task, into buffers
             first = False
         elif hp is not None:
             p, _, J6 = kin[0]
@@ -243,12 +254,15 @@ class QPController(KinematicSolver):
         mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt
         self._H_diag += w2["posture"] + mu
 
-        lb, ub = box
-        x = self.backend.solve(H, c, lb, ub)
-        dq = np.maximum(x, lb)
-        np.minimum(dq, ub, out=dq)  # the final clip: no limit is ever exceeded
+        lb, ub = self._lb, self._ub
+        x = self._active_set.solve(H, c, lb, ub) if self._active_set is not None else None
+        backend = x is None
+        if backend:
+            self.backend_steps += 1
+            x = self.backend.solve(H, c, lb, ub)
+        dq = _clip(x, lb, ub)  # the final clip: no limit is ever exceeded
         excess, status = 0.0, "solved"
-        if not self.backend.solved:  # a solved QP is inside its box to solver precision; else
+        if backend and not self.backend.solved:  # a solved QP is inside its box to solver precision; else
             # (OSQP's iteration limit, or a backend that reports no status) clip and check
             x -= dq
             excess = float(np.max(np.abs(x)))  # [rad]
@@ -270,6 +284,21 @@ class QPController(KinematicSolver):
             q=q_next, dq=dq, position_error=pe, rotation_error=re, gaze_error=ge,
             info={"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": status},
         )
+
+    def _add_pose_task(self, H, c, p, R, J6, hp, hr) -> float:
+        """H = (C J)^T (C J), c -= gain (C J)^T C e of the pose task (tasks.pose_task), C = diag(cost).
+
+        Returns ``|C e|^2``, the task's share of the Levenberg-Marquardt damping.
+        """
+        e, Jw = self._e6, self._Jw
+        np.subtract(hp, p, out=self._e6_pos)
+        self._e6_rot[:] = pin.log3(np.dot(hr, R.T))
+        e *= self._cost6_gain  # gain C e
+        np.multiply(J6, self._cost6, out=Jw)
+        np.dot(Jw.T, Jw, out=H)
+        c -= np.dot(e, Jw, out=self._g)
+        gain = self.cfg.task_gain
+        return float(np.dot(e, e)) / (gain * gain)
 
     # -- a whole motion ------------------------------------------------------------------------
     def solve_to(

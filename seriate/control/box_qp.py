@@ -1,0 +1,83 @@
+"""Exact solution of the IK step's box-constrained QP by a warm-started active set, when it is quick.
+
+    minimise 1/2 x^T H x + c^T x   subject to   lb <= x <= ub,   H positive definite (n, n)
+
+The optimum is the unique x that satisfies the KKT conditions: with the variables split into
+those at their lower bound (L), at their upper bound (U) and free (F), x_L = lb_L, x_U = ub_U,
+the free part minimises the objective with the others held, lies inside its bounds, and the
+gradient ``g = H x + c`` (the bound multipliers) satisfies g_L >= 0 and g_U <= 0. Between two
+control steps the set of joints on a bound rarely changes, so the last step's set is a good
+guess: this module solves for it (one Cholesky solve, LAPACK ``dposv``), checks the KKT
+conditions and, if they fail, moves the offending variables between the sets (the primal-dual
+active-set iteration of Hintermueller, Ito & Kunisch 2003) for at most ``max_iter`` iterations.
+With no variable on a bound it is the closed-form (unconstrained) Levenberg-Marquardt step. When
+it does not settle, the caller solves the QP with its QP solver (OSQP) instead.
+
+A held variable is imposed by a stiff diagonal penalty (``BIG`` times H's largest diagonal
+entry): it sits within ~1e-10 of its bound, the free ones are exact to Cholesky precision.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg.lapack import dposv
+
+_TOL = 1e-12  # slack of the KKT checks ([rad] for x, cost units for g); the step is clipped after
+BIG = 1e10  # stiffness of a held variable, relative to H's largest diagonal entry
+
+
+class ActiveSetSolver:
+    """Solves the box QP of ``n`` variables, remembering the active set between calls."""
+
+    def __init__(self, n: int, max_iter: int):
+        self.n = n
+        self.max_iter = max_iter
+        self.side = [0] * n  # per variable: -1 held at lb, 0 free, +1 held at ub
+        self.iterations = 0  # of the last call
+        self._rng = range(n)
+
+    def solve(self, H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+        """The minimiser (n,), or None if the active set did not settle (or H is not definite)."""
+        side, rng = self.side, self._rng
+        lo, hi = lb.tolist(), ub.tolist()
+        big = 0.0
+        for k in range(1, self.max_iter + 1):
+            held = [i for i in rng if side[i]]
+            rhs = np.negative(c)
+            if held:
+                if not big:
+                    big = BIG * (1.0 + max(H.diagonal().tolist()))
+                M = H.copy()
+                bound = {}
+                for i in held:  # x_i ~= bound_i through a stiff spring
+                    b = bound[i] = lo[i] if side[i] < 0 else hi[i]
+                    M[i, i] += big
+                    rhs[i] += big * b
+                x, info = dposv(M, rhs, overwrite_a=1, overwrite_b=1)[1:]
+            else:
+                x, info = dposv(H, rhs, overwrite_b=1)[1:]  # closed form: the unconstrained step
+            if info:
+                break
+            xl = x.tolist()
+            settled = True
+            for i in rng:
+                s = side[i]
+                if s == 0:
+                    if xl[i] < lo[i] - _TOL:
+                        side[i] = -1
+                        settled = False
+                    elif xl[i] > hi[i] + _TOL:
+                        side[i] = 1
+                        settled = False
+                else:
+                    # the multiplier: g_i = (H x + c)_i = big (bound_i - x_i) on a held row
+                    g = big * (bound[i] - xl[i])
+                    if (g < -_TOL) if s < 0 else (g > _TOL):  # the bound pulls instead of holding
+                        side[i] = 0
+                        settled = False
+            if settled:
+                self.iterations = k
+                return x
+        self.iterations = self.max_iter
+        self.side = [0] * self.n  # a fresh guess next time
+        return None

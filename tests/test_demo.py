@@ -3,6 +3,7 @@
 import dataclasses
 
 import numpy as np
+import pybullet as p
 import pytest
 
 from seriate.world.config import DemoConfig, WorldConfig
@@ -66,15 +67,31 @@ def test_standard_layout_seriation_of_eight_cups():
 def test_the_hand_holds_the_cup_it_carries_and_the_gaze_follows_it():
     seen = {"held": set(), "ticks": 0}
 
+    seen["gaze_angle"] = []
+
     def watch(scene):
         seen["ticks"] += 1
+        target = scene.cup(seen["target"]) if "target" in seen else None
+        if target is not None and seen["ticks"] % 3 == 0:  # the caretaker's eyes on the acting cup
+            c = scene.cup_pose(target)[0] + [0, 0, target.spec.height / 2]
+            for side in ("left", "right"):
+                pos, orn = scene.link_pose("caretaker", scene.eye_link("caretaker", side))
+                axis = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 0]
+                d = (c - pos) / np.linalg.norm(c - pos)
+                seen["gaze_angle"].append(np.degrees(np.arccos(np.clip(axis @ d, -1, 1))))
         if seen["ticks"] % 10 == 0:
             st = world_state(scene)
             if st.held["caretaker.left"] or st.held["caretaker.right"]:
                 seen["held"].add(st.held["caretaker.left"] or st.held["caretaker.right"])
 
+    scene0 = build_scene(dataclasses.replace(WorldConfig(), n_cups=3, seed=1))
+    seen["target"] = plan_demonstration("pairing", world_state(scene0)).moves[0].target
+    scene0.close()
     res, log = demo("pairing", n_cups=3, seed=1, on_step=watch, log=True)
     move = res.plan.moves[0]
+    assert move.target == seen["target"]
+    angles = np.array(seen["gaze_angle"])
+    assert len(angles) > 50 and np.median(angles) < 3.0 and np.percentile(angles, 95) < 10.0
     assert seen["held"] == {move.target}
     a = log.arrays()
     k = [str(n) for n in a["cup_names"]].index(move.target)

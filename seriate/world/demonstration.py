@@ -185,7 +185,7 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
         results.append(_execute(scene, servo, move, demo, log))
     if log is not None:
         log.move = -1
-    _rest(scene, servo, demo, plan)
+    _rest(scene, servo, demo, plan, log)
     final = world_state(scene)
     return DemoResult(plan, results, final, judge(plan, results, final), scene.time - t0)
 
@@ -261,10 +261,10 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None) ->
     return MoveResult(move, ok, done, carried, *xyz)
 
 
-def _rest(scene, servo, demo: DemoConfig, plan: DemoPlan) -> None:
+def _rest(scene, servo, demo: DemoConfig, plan: DemoPlan, log: DemoLog | None) -> None:
     """Back to the rest posture, looking at the structure built."""
     last = plan.moves[-1].recipient if plan.moves else scene.cups[-1].name
-    _gaze(servo, None, _cup_centre(scene, last))
+    _gaze(servo, log, _cup_centre(scene, last))
     for side in ("left", "right"):
         prim.reach(servo, side, rest_palm(scene, ACTOR, side, demo), demo.move_duration,
                    demo.reach_tolerance, demo.segment_timeout)

@@ -27,6 +27,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .quiet import quiet_import_pybullet
+
+    quiet_import_pybullet()
     parser = _Parser(
         prog="seriate",
         description="seriate: a child robot watches a caretaker nest cups, learns cell assemblies"

@@ -20,12 +20,14 @@ MOTOR_TARGETS_FILE = "motor_targets.json"
 
 
 def add_arguments(parser) -> None:
+    from ..control.config import ControlConfig
+
     parser.add_argument("--cups", type=int, default=None, metavar="N", help="number of cups, 2..8 (default 5)")
     parser.add_argument("--strategy", default=None,
                         help="seriation, pairing, pot or subassembly (default seriation)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the random layout (default 0)")
     parser.add_argument("--layout", default=None, help="random or standard (default random)")
-    parser.add_argument("--solver", default=None, help="kinematic solver: dls or qp (default dls)")
+    parser.add_argument("--solver", default=None, help=f"kinematic solver: dls or qp (default {ControlConfig().solver})")
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR", help="run folder (default runs/<timestamp>/)")
     parser.add_argument("--gui", action="store_true", help="open the PyBullet GUI (only with a display)")
@@ -45,26 +47,6 @@ def _run_folder(out: str | None) -> Path:
 def _write_json(path: Path, data) -> None:
     path.write_text(json.dumps(data, indent=1, sort_keys=False) + "\n")
 
-
-def quiet_import_pybullet() -> None:
-    """Import pybullet with its C-level banner ("pybullet build time ...") kept off stderr, so
-    that an error stays one line."""
-    if "pybullet" in sys.modules:
-        return
-    sys.stderr.flush()
-    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 2)
-        import pybullet  # noqa: F401
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
-
-
-# The CLI imports this module first; importing pybullet quietly here keeps its banner out of
-# every later error message, whichever module imports pybullet next.
-quiet_import_pybullet()
 
 
 def run(args) -> int:

@@ -30,6 +30,7 @@ from .imitation.config import MODELS, ImitationConfig, RetrievalConfig
 
 CHILD_LEFT_SIGN = -1.0  # the child faces -X: its left hand is on world -Y
 SETTLE_TIME = 0.5  # [s] the child looks at its cups before it acts
+LOOK_TIME = 3.0  # [s] the longest the child looks for its cups before it gives up
 IMAGE_EVERY = 3  # keep one camera image in this many frames for the animation
 
 
@@ -204,7 +205,7 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
         perception = Perception(learned.memory, cfg.model, learned.structure.weights, cfg.camera.max_size,
                                 cfg.camera.workspace_min, cfg.camera.workspace_max)
         retrieval = Retrieval(learned.goals, learned.memory.cups(), model, rcfg, seed)
-        state = {"busy": False, "pending": None}
+        state = {"busy": False, "pending": None, "started": False}
         executor: Executor | None = None
 
         def on_step(sc) -> None:
@@ -218,6 +219,9 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 return
             t0 = time.perf_counter()
             perception.update(frame)
+            if not (state["started"] and perception.bound):  # still looking at the cups
+                timings.model += time.perf_counter() - t0
+                return
             pc = perception.percept(sc.time, executor.hands(), executor.held, executor.shaped)
             cmd = retrieval.tick(pc, busy=state["busy"] or state["pending"] is not None)
             if cmd is not None:
@@ -234,7 +238,16 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
         executor = Executor(scene, icfg, cfg.control, [on_step])
         area = xy.mean(axis=0)
         executor.look_at(np.array([area[0], area[1], scene.table_top_z]))
+        executor.ready()
         executor.servo.hold(SETTLE_TIME)
+        state["started"] = True
+        waited = 0.0
+        while not perception.bound and waited < LOOK_TIME:  # the child looks until it sees its cups
+            executor.servo.hold(executor.servo.dt)
+            waited += executor.servo.dt
+        if not perception.bound:
+            res.error = "the child did not see all its cups"
+            retrieval.finished = True
         memory: dict = {}
         acts_begun = 0
         before, hand_xy = None, None

@@ -139,9 +139,21 @@ class Executor:
             here, _ = self.scene.cup_pose(cup)
             seat = np.array([here[0], here[1], self.scene.table_top_z + c.release_clearance])
             ok = False
-        # never let go in the air: lower until the cup meets something, then release
-        ok = run_all(done, prim.carry(servo, side, seat, c.hand_duration, c.reach_tolerance, c.segment_timeout,
-                                      "lower", stop_on_contact=True, carrying=inside)) and ok
+        # never let go in the air: lower until the cup meets something, then release; a cup caught
+        # on a rim is felt there (the touch is off its axis): move it away from the touch, again
+        for attempt in range(c.lower_attempts):
+            low = prim.carry(servo, side, seat, c.hand_duration, c.reach_tolerance, c.segment_timeout,
+                             "lower", stop_on_contact=True, carrying=inside)
+            run_all(done, low)
+            touch = self._caught(cup, inside, seat)
+            if touch is None or attempt == c.lower_attempts - 1:
+                break
+            here, _ = self.scene.cup_pose(cup)
+            away = here[:2] - touch[:2]
+            away = away / max(float(np.linalg.norm(away)), 1e-9) * c.nudge
+            up = np.array([here[0] + away[0], here[1] + away[1], here[2] + c.nudge_lift])
+            run_all(done, prim.carry(servo, side, up, c.hand_duration, c.reach_tolerance, c.segment_timeout, "nudge"))
+            seat = np.array([up[0], up[1], seat[2]])
         run_all(done, prim.release(servo, side))
         self.held[side] = None
         self.shaped[side] = False
@@ -150,6 +162,28 @@ class Executor:
         run_all(done, prim.reach(servo, side, palm + np.array([0.0, 0.0, c.approach_height]), c.hand_duration,
                                  c.reach_tolerance, c.segment_timeout))
         return ok and ok_recipient, done
+
+    def _caught(self, cup, riding: tuple, seat: np.ndarray):
+        """Where the lowered cup touches something, if it stopped above its seat (caught on a
+        rim: the touch is felt off the cup's axis); None when it went down."""
+        import pybullet as p
+
+        here, _ = self.scene.cup_pose(cup)
+        if here[2] <= seat[2] + self.cfg.caught_height:
+            return None
+        skip = {k.body_id for k in riding}
+        pts = [cp[5] for cp in p.getContactPoints(bodyA=cup.body_id, physicsClientId=self.scene.client)
+               if cp[2] not in skip]
+        if not pts:
+            return None
+        return np.mean(np.array(pts), axis=0)
+
+    def ready(self) -> None:
+        """Both hands up from the lap to above the table edge in front of the child (setup)."""
+        c = self.cfg
+        for side, y in (("left", -c.ready_side), ("right", c.ready_side)):
+            goal = np.array([c.ready_x, y, self.scene.table_top_z + c.ready_height])
+            prim.reach(self.servo, side, goal, c.move_duration, c.reach_tolerance, c.segment_timeout)
 
     def _riding(self, cup) -> tuple:
         """The cups riding in the held cup: touching it (or them) while it hangs in the air. Their

@@ -44,7 +44,7 @@ class RetrievalConfig:
 class ImitationConfig:
     """How the child acts: motion primitives of its own arm, timing, where its cups are."""
 
-    solver: str = param("qp", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
+    solver: str = param("dls", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
     orientation_cost: float = param(
         3.0, lo=0.0, lo_open=True, unit="1/rad",
         doc="cost of the hand orientation task of the child's arm (keeps a carried cup upright)",
@@ -79,4 +79,13 @@ class ImitationConfig:
     )
     workspace_depth: float = param(0.26, lo=0.05, hi=1.0, unit="m", doc="extent of the child's cups area along X")
     workspace_width: float = param(0.56, lo=0.05, hi=2.0, unit="m", doc="extent of the child's cups area along Y")
+    lower_attempts: int = param(3, lo=1, hi=10, doc="tries at lowering a cup that is caught on a rim")
+    caught_height: float = param(
+        0.012, lo=0.0, hi=0.2, unit="m", doc="a lowered cup stopped this far above its seat is caught on a rim"
+    )
+    nudge: float = param(0.004, lo=0.0, hi=0.05, unit="m", doc="a caught cup is moved this far away from the touch")
+    nudge_lift: float = param(0.006, lo=0.0, hi=0.05, unit="m", doc="and lifted this much before lowering again")
+    ready_x: float = param(0.30, lo=-1.0, hi=1.0, unit="m", doc="world X of the hands' ready position")
+    ready_side: float = param(0.15, lo=0.0, hi=1.0, unit="m", doc="|Y| of the hands' ready position")
+    ready_height: float = param(0.13, lo=0.0, hi=1.0, unit="m", doc="height of the ready position above the table")
     max_acts: int = param(12, lo=1, hi=100, doc="most combining acts the child attempts in one imitation")

@@ -7,7 +7,9 @@
   never carried over (section 6.2: generalisation over position), so a rescrambled array is
   found as well as the demonstrated one.
 - Object recognition (``seriate.model.recognition``) runs on the frames and tracks a cup that
-  vanishes inside another (it moves with its container). The perceived nesting forest: a hidden
+  vanishes inside another (it moves with its container). A cup cut by the arm in the image is
+  placed where it was last seen whole (its apparent radius near the largest seen). The perceived
+  nesting forest: a hidden
   cup is inside the cup it vanished into; of two visible cups that overlap in the image plane
   (centres closer than ``OVERLAP`` of the larger one's radius) the higher one stands on the
   lower when their centres differ in height by more than ``ON_HEIGHT``, else the smaller is
@@ -32,6 +34,7 @@ from ..model.units import COLOUR, LOCATION, SHAPE, SIZE
 
 OVERLAP = 0.8  # share of the larger cup's radius within which two cups' centres overlap
 ON_HEIGHT = 0.02  # [m] a cup this much higher than an overlapping one stands on it
+WHOLE = 0.9  # a cup seen with at least this share of its largest apparent radius is seen whole
 _SIG_ROWS = (COLOUR, SIZE, SHAPE)
 
 
@@ -103,6 +106,13 @@ class Perception:
         self.saliency = None
         self.last_percept: Percept | None = None
         self.last_seen: dict[str, np.ndarray] = {}  # learned id -> last perceived centre [m]
+        self.last_shape: dict[str, tuple[float, float]] = {}  # learned id -> radius, height [m] seen whole
+        self.full_radius: dict[str, float] = {}  # learned id -> largest apparent radius [m]
+        self.whole_seen: dict[str, np.ndarray] = {}  # learned id -> centre [m] when last seen whole
+
+    @property
+    def bound(self) -> bool:
+        return bool(self.learned) and len(self.binding) == len(self.learned)
 
     def bind(self, frame) -> dict[str, str]:
         """Match the learned cups to the cups in view by their features (call with all in view)."""
@@ -119,15 +129,49 @@ class Perception:
             self.ids = tuple(frame.object_ids)
             self.recognition = ObjectRecognition(self.cfg.recognition, tuple(frame.kinds))
             self.attention = Attention(self.cfg.attention, self.weights, len(self.ids))
-            if not self.binding:
-                self.bind(frame)
+        if not self.bound and int(np.sum(frame.visible)) > 0:
+            self.bind(frame)  # until every learned cup has been seen at once
         self.rec = self.recognition.step(frame)
         self.saliency = self.attention.step(frame).V_SA
         self.frame = frame
+        g = self.geometry()
         for lid, sid in self.binding.items():
-            c = self.rec.position[self.ids.index(sid)]
+            i = self.ids.index(sid)
+            c = self.rec.position[i]
             if np.all(np.isfinite(c)):
                 self.last_seen[lid] = np.asarray(c, float).copy()
+            if frame.visible[i] and g.height[i] > 0:
+                self.full_radius[lid] = max(self.full_radius.get(lid, 0.0), self._narrow(i))
+                if self.whole(lid, i):  # seen whole: not cut by the arm or another cup
+                    self.last_shape[lid] = (float(g.radius[i]), float(g.height[i]))
+                    self.whole_seen[lid] = np.asarray(frame.positions[i], float).copy()
+
+    def _narrow(self, i: int) -> float:
+        """Half the smaller horizontal extent of object i as seen now [m] (cut by an occluder,
+        a round cup's image loses width along one axis at least)."""
+        ext = self.frame.units[i, SIZE, :] * self.max_size
+        return 0.5 * float(min(ext[0], ext[1]))
+
+    def whole(self, lid: str, i: int) -> bool:
+        """Is the cup seen whole now (its apparent width near the largest it was seen with)?"""
+        r = self._narrow(i)
+        return bool(self.frame.visible[i]) and r >= WHOLE * self.full_radius.get(lid, r)
+
+    def best_centre(self, lid: str) -> np.ndarray:
+        """Where the cup is, as well as the child can tell: its centre when seen whole now; when it
+        is cut by the arm, where it was last seen whole; when hidden, where its container is."""
+        i = self.ids.index(self.seen_id(lid))
+        if self.frame.visible[i]:
+            if self.whole(lid, i) or lid not in self.whole_seen:
+                return np.asarray(self.frame.positions[i], float)
+            return self.whole_seen[lid]
+        k = int(self.rec.inside[i])
+        inv = {v: key for key, v in self.binding.items()}
+        if k != OUTSIDE and self.ids[k] in inv and inv[self.ids[k]] != lid:
+            return self.best_centre(inv[self.ids[k]])
+        if lid in self.whole_seen:  # out of sight (behind the arm): where it was last seen whole
+            return self.whole_seen[lid]
+        return self.last_seen.get(lid, np.full(3, np.nan))
 
     # -- geometry as seen -------------------------------------------------------------------------
     def geometry(self) -> _Geometry:
@@ -143,15 +187,8 @@ class Perception:
         container is); radius and height of a cup not in view now: as last seen (memory_height)."""
         i = self.ids.index(self.seen_id(learned_id))
         g = self.geometry()
-        if self.frame.visible[i]:
-            memory_height[learned_id] = (float(g.radius[i]), float(g.height[i]))
-        r, h = memory_height.get(learned_id, (float(g.radius[i]), float(g.height[i])))
-        centre = g.centre[i]
-        if np.all(np.isfinite(centre)):
-            self.last_seen[learned_id] = centre.copy()
-        else:  # out of view now (occluded by the arm, say): where it was last seen
-            centre = self.last_seen.get(learned_id, centre)
-        return centre, r, h
+        r, h = self.last_shape.get(learned_id, (float(g.radius[i]), float(g.height[i])))
+        return self.best_centre(learned_id), r, h
 
     def percept(self, t: float, hands: dict[str, np.ndarray], held: dict[str, str | None],
                 shaped: dict[str, bool]) -> Percept:

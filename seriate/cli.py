@@ -18,6 +18,7 @@ SUBCOMMANDS: dict[str, str] = {
     "run": "seriate.commands.run",
     "robota-emulator": "seriate.robota_driver.emulator_cli",
     "record": "seriate.vision.record",
+    "config": "seriate.commands.config",
 }
 
 

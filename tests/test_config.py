@@ -45,3 +45,16 @@ def test_bad_toml(tmp_path):
         load_config(f)
     with pytest.raises(ConfigError, match="does not exist"):
         load_config(tmp_path / "missing.toml")
+
+
+def test_config_command_lists_every_setting_and_checks_files(tmp_path, capsys):
+    from seriate.cli import main
+
+    assert main(["config"]) == 0
+    out = capsys.readouterr().out
+    assert "world.n_cups = 5  (2 <= x <= 8)" in out
+    assert "model.assemblies.tau" in out
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[world]\nn_cups = 9\n")
+    assert main(["config", "--config", str(bad)]) == 2
+    assert "world.n_cups = 9 is out of range" in capsys.readouterr().err

@@ -105,7 +105,8 @@ def test_feature_layout_matches_the_vision_interface():
 
 
 def test_model_runs_without_the_simulator():
-    """The model imports nothing from PyBullet or seriate.world and learns from frames alone."""
+    """The model imports nothing from PyBullet or seriate.world (of seriate.vision only the
+    FeatureFrame interface) and learns from frames alone."""
     code = textwrap.dedent("""
         import sys, types
         sys.modules["pybullet"] = None  # any import of pybullet now fails
@@ -117,7 +118,9 @@ def test_model_runs_without_the_simulator():
         demo = ScriptedDemonstration(3, seed=2, frame_type=types.SimpleNamespace)
         st = observe(demo, record=False)
         assert st.demonstrated_order() == demo.expected_order(), st.demonstrated_order()
-        bad = [m for m in sys.modules if m.startswith(("seriate.world", "seriate.vision"))]
+        # of the vision package only the FeatureFrame interface (numpy alone)
+        bad = [m for m in sys.modules if m.startswith(("seriate.world", "seriate.vision"))
+               and m not in ("seriate.vision", "seriate.vision.frame")]
         assert not bad, bad
         print("ok")
     """)

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-# Layout of FeatureFrame.units (seriate.vision.frame.FEATURES), repeated here so that the model
-# needs nothing from the vision package at import time; tests check that the two agree.
-FEATURES = ("colour", "location", "motion", "size", "shape", "rotation")
-COLOUR, LOCATION, MOTION, SIZE, SHAPE, ROTATION = range(6)
+# Layout of FeatureFrame.units: the vision interface's (seriate.vision.frame imports numpy alone;
+# the vision package imports its PyBullet-dependent modules lazily).
+from ..vision.frame import COLOUR, FEATURES, LOCATION, MOTION, ROTATION, SHAPE, SIZE
 
 
 def F(x: np.ndarray | float) -> np.ndarray:

@@ -7,8 +7,9 @@
   never carried over (section 6.2: generalisation over position), so a rescrambled array is
   found as well as the demonstrated one.
 - Object recognition (``seriate.model.recognition``) runs on the frames and tracks a cup that
-  vanishes inside another (it moves with its container). A cup cut by the arm in the image is
-  placed where it was last seen whole (its apparent radius near the largest seen). The perceived
+  vanishes inside another (it moves with its container). A cup is placed at the median of the
+  centres measured while it was seen whole (its apparent width near the largest seen, not cut by
+  the arm) since it last moved. The perceived
   nesting forest: a hidden
   cup is inside the cup it vanished into; of two visible cups that overlap in the image plane
   (centres closer than ``OVERLAP`` of the larger one's radius) the higher one stands on the
@@ -35,6 +36,8 @@ from ..model.units import COLOUR, LOCATION, SHAPE, SIZE
 OVERLAP = 0.8  # share of the larger cup's radius within which two cups' centres overlap
 ON_HEIGHT = 0.02  # [m] a cup this much higher than an overlapping one stands on it
 WHOLE = 0.9  # a cup seen with at least this share of its largest apparent radius is seen whole
+MOVED = 0.01  # [m] a cup seen whole this far from where it stood has moved
+HISTORY = 30  # frames of a standing cup whose median centre places it
 _SIG_ROWS = (COLOUR, SIZE, SHAPE)
 
 
@@ -109,6 +112,7 @@ class Perception:
         self.last_shape: dict[str, tuple[float, float]] = {}  # learned id -> radius, height [m] seen whole
         self.full_radius: dict[str, float] = {}  # learned id -> largest apparent radius [m]
         self.whole_seen: dict[str, np.ndarray] = {}  # learned id -> centre [m] when last seen whole
+        self.history: dict[str, list] = {}  # learned id -> centres seen whole since it last moved
 
     @property
     def bound(self) -> bool:
@@ -144,7 +148,13 @@ class Perception:
                 self.full_radius[lid] = max(self.full_radius.get(lid, 0.0), self._narrow(i))
                 if self.whole(lid, i):  # seen whole: not cut by the arm or another cup
                     self.last_shape[lid] = (float(g.radius[i]), float(g.height[i]))
-                    self.whole_seen[lid] = np.asarray(frame.positions[i], float).copy()
+                    pos = np.asarray(frame.positions[i], float).copy()
+                    hist = self.history.setdefault(lid, [])
+                    if hist and np.linalg.norm(pos - np.median(hist, axis=0)) > MOVED:
+                        hist.clear()  # it moved: a new place
+                    hist.append(pos)
+                    del hist[:-HISTORY]
+                    self.whole_seen[lid] = np.median(hist, axis=0)
 
     def _narrow(self, i: int) -> float:
         """Half the smaller horizontal extent of object i as seen now [m] (cut by an occluder,
@@ -162,9 +172,9 @@ class Perception:
         is cut by the arm, where it was last seen whole; when hidden, where its container is."""
         i = self.ids.index(self.seen_id(lid))
         if self.frame.visible[i]:
-            if self.whole(lid, i) or lid not in self.whole_seen:
+            if lid not in self.whole_seen:
                 return np.asarray(self.frame.positions[i], float)
-            return self.whole_seen[lid]
+            return self.whole_seen[lid]  # the median of where it was seen whole since it last moved
         k = int(self.rec.inside[i])
         inv = {v: key for key, v in self.binding.items()}
         if k != OUTSIDE and self.ids[k] in inv and inv[self.ids[k]] != lid:

@@ -146,3 +146,71 @@ def test_a_fresh_targets_object_per_step_gives_the_same_motion():
     assert np.array_equal(qa, qb)
     assert max(kappas) > 1.0  # the overshoot was damped
     assert np.max(np.abs(rb.dq)) < 1e-3  # and it settled instead of oscillating at full speed
+
+
+def _random_box_qp(rng, n):
+    A = rng.normal(size=(n + 2, n))
+    H = A.T @ A + 1e-3 * np.eye(n)
+    c = rng.normal(size=n)
+    lb, ub = -rng.uniform(0.01, 0.5, n), rng.uniform(0.01, 0.5, n)
+    return H, c, lb, ub
+
+
+def test_the_active_set_solve_is_the_qp_optimum():
+    from seriate.control.box_qp import ActiveSetSolver
+    from seriate.control.osqp_workspace import OSQPWorkspace
+
+    rng = np.random.default_rng(4)
+    n = 7
+    fast, osqp_ws = ActiveSetSolver(n, max_iter=50), OSQPWorkspace(n, eps=1e-10, max_iter=20000)
+    settled = 0
+    for _ in range(300):
+        H, c, lb, ub = _random_box_qp(rng, n)
+        x = fast.solve(H, c, lb, ub)
+        if x is None:
+            continue
+        settled += 1
+        x = np.clip(x, lb, ub)
+        g = H @ x + c  # KKT: zero gradient on free variables, pushing outwards on held ones
+        at_lb, at_ub = x <= lb + 1e-9, x >= ub - 1e-9
+        free = ~(at_lb | at_ub)
+        assert np.all(np.abs(g[free]) < 1e-8) and np.all(g[at_lb] > -1e-8) and np.all(g[at_ub] < 1e-8)
+        assert np.max(np.abs(x - osqp_ws.solve(H, c, lb, ub))) < 1e-5
+    assert settled >= 280  # a cold start on unrelated problems; between IK steps it is warm
+
+
+def test_an_unsettled_active_set_hands_over_to_osqp():
+    from seriate.control.box_qp import ActiveSetSolver
+
+    rng = np.random.default_rng(5)
+    fast = ActiveSetSolver(7, max_iter=1)
+    misses = sum(fast.solve(*_random_box_qp(rng, 7)) is None for _ in range(50))
+    assert misses > 0 and fast.side == [0] * 7  # a fresh guess after a miss
+    robot, arm, ctl = _panda(active_set_iterations=1)
+    q0 = _home(robot, ctl)
+    q_goal = q0.copy()
+    q_goal[ctl._iq] += np.array([0.4, -0.3, 0.2, -0.5, 0.3, 0.4, -0.2])
+    p, R = robot.frame_pose(q_goal, arm.hand_frame)
+    out = ctl.solve_to(Targets(hand_position=p, hand_rotation=R), q0)
+    assert out.status is Status.DONE and ctl.backend_steps > 0
+
+
+def test_the_active_set_step_is_at_least_as_good_as_osqps():
+    from seriate.control.osqp_workspace import OSQPWorkspace
+
+    robot, arm, ctl = _panda()
+    ws = OSQPWorkspace(ctl.n, eps=1e-8)
+    q = _home(robot, ctl)
+    q_goal = q.copy()
+    q_goal[ctl._iq] += np.array([-0.5, 0.4, -0.3, 0.6, -0.2, 0.5, 0.3])
+    p, R = robot.frame_pose(q_goal, arm.hand_frame)
+    targets = Targets(hand_position=p, hand_rotation=R)
+    for _ in range(120):
+        r = ctl.step(q, targets, 0.01)
+        H, c, lb, ub = ctl._H.copy(), ctl._c.copy(), ctl._lb.copy(), ctl._ub.copy()  # this step's QP
+        x = r.dq * 0.01
+        x_osqp = np.clip(ws.solve(H, c, lb, ub), lb, ub)
+        f = lambda z: 0.5 * z @ H @ z + c @ z  # noqa: E731
+        assert f(x) <= f(x_osqp) + 1e-12 * (1.0 + abs(f(x_osqp)))
+        q = r.q
+    assert r.position_error < 1e-3 and ctl.backend_steps < 10  # OSQP only for a few steps

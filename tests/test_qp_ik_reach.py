@@ -3,9 +3,17 @@
 Targets are forward kinematics of seeded random configurations within the joint limits; each
 run starts from the home posture (middle of every controlled joint's range), steps at 10 ms and
 must reach 1 mm within 200 steps, and no step may leave the joint position or velocity limits
-of the URDF by more than 1e-6 rad. A differential IK is a local method: a few targets end in a
-local minimum where a joint sits on its limit. Those must be reported as not done (unreachable
-or timed out) with the true remaining distance, never as done, and they must stay rare.
+of the URDF by more than 1e-6 rad. The caretaker, the child and the panda reach all 1000.
+
+A differential IK is a local method: on the 5-DOF arms (and once on the iCub) a target ends in a
+local minimum where a joint sits on its limit (so_arm: 22 of its 27 misses have the shoulder pan
+on its limit, the target lies beyond the pan range and needs the arm to reach over backwards).
+Those must be reported as not done (unreachable or timed out) with the true remaining distance,
+never as done. Their figures are asserted as measured (minus 2 targets of slack for floating-point
+differences between machines). An escape after the stall cannot save most of them within 200
+steps: the descent stalls at step ~100, and the configuration the target was sampled from lies a
+median ~100 steps of joint travel (at the velocity limits) away; even an oracle that knew it would
+save 4 of so_arm's 27 and 14 of Robota's 24 (docs/control.md).
 """
 
 from __future__ import annotations
@@ -75,40 +83,41 @@ def run_targets(name: str, n: int, pose: bool, seed: int):
     return outcomes, worst
 
 
-def check(outcomes, worst, min_success):
+def check(outcomes, worst, min_done):
     assert worst <= LIMIT_SLACK, f"a joint left its limits by {worst:.2e}"
     done = [o for o, _, _, _ in outcomes if o.status is Status.DONE]
     for out, true_distance, q_min, q_max in outcomes:
         assert abs(out.remaining - true_distance) < 1e-9  # the status reports the real distance
         if out.status is Status.DONE:
             assert true_distance <= 1e-3 and out.steps <= MAX_STEPS
-    assert len(done) >= min_success * len(outcomes), f"reached {len(done)} of {len(outcomes)}"
+    assert len(done) >= min_done, f"reached {len(done)} of {len(outcomes)}"
 
 
-# (robot, fraction that must be reached): the 5-DOF arms have the most joint-limit local minima
+# (robot, targets of the 1000 that must be reached; measured: 1000, 1000, 976, 1000, 973, 999)
 POSITION_ROBOTS = [
-    ("caretaker", 0.995), ("child", 0.995), ("robota", 0.96),
-    ("panda", 0.995), ("so_arm", 0.96), ("icub_arm", 0.995),
+    ("caretaker", 1000), ("child", 1000), ("robota", 974),
+    ("panda", 1000), ("so_arm", 971), ("icub_arm", 998),
 ]
 
 
-@pytest.mark.parametrize("name,min_success", POSITION_ROBOTS)
-def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, min_success):
+@pytest.mark.parametrize("name,min_done", POSITION_ROBOTS)
+def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, min_done):
     outcomes, worst = run_targets(name, N_TARGETS, pose=False, seed=1)
-    check(outcomes, worst, min_success)
+    check(outcomes, worst, min_done)
     failed = [o for o, _, _, _ in outcomes if o.status is not Status.DONE]
     for out, _, q_min, q_max in outcomes:
         if out.status is not Status.DONE:  # a local minimum against a joint limit
             robot, _, joints = robot_under_test(name)
             qc = out.q[[robot.model.joints[robot.model.getJointId(j)].idx_q for j in joints]]
             assert np.any((qc - q_min < 1e-2) | (q_max - qc < 1e-2)), out
-    assert len(failed) <= (1 - min_success) * N_TARGETS
+    assert len(failed) <= N_TARGETS - min_done
 
 
-@pytest.mark.parametrize("name,min_success", [("panda", 0.8), ("caretaker", 0.9), ("icub_arm", 0.95)])
-def test_random_pose_targets_position_and_orientation(name, min_success):
+# 300 pose targets each; measured 254, 293, 297 (a 6-D pose has more joint-limit minima)
+@pytest.mark.parametrize("name,min_done", [("panda", 250), ("caretaker", 290), ("icub_arm", 294)])
+def test_random_pose_targets_position_and_orientation(name, min_done):
     outcomes, worst = run_targets(name, 300, pose=True, seed=2)
-    check(outcomes, worst, min_success)
+    check(outcomes, worst, min_done)
     for out, _, _, _ in outcomes:
         if out.status is Status.DONE:
             assert out.rotation_error <= 1e-2

@@ -14,7 +14,9 @@ With no variable on a bound it is the closed-form (unconstrained) Levenberg-Marq
 it does not settle, the caller solves the QP with its QP solver (OSQP) instead.
 
 A held variable is imposed by a stiff diagonal penalty (``BIG`` times H's largest diagonal
-entry): it sits within ~1e-10 of its bound, the free ones are exact to Cholesky precision.
+entry): it sits within |g| / BIG of its bound, the free ones are exact to Cholesky precision;
+the multipliers are the gradient ``H x + c`` itself (a penalty's ``big (bound - x)`` would be
+lost in rounding when they are small, near the target).
 """
 
 from __future__ import annotations
@@ -48,9 +50,8 @@ class ActiveSetSolver:
                 if not big:
                     big = BIG * (1.0 + max(H.diagonal().tolist()))
                 M = H.copy()
-                bound = {}
                 for i in held:  # x_i ~= bound_i through a stiff spring
-                    b = bound[i] = lo[i] if side[i] < 0 else hi[i]
+                    b = lo[i] if side[i] < 0 else hi[i]
                     M[i, i] += big
                     rhs[i] += big * b
                 x, info = dposv(M, rhs, overwrite_a=1, overwrite_b=1)[1:]
@@ -58,7 +59,9 @@ class ActiveSetSolver:
                 x, info = dposv(H, rhs, overwrite_b=1)[1:]  # closed form: the unconstrained step
             if info:
                 break
-            xl = x.tolist()
+            g = np.dot(H, x)  # the gradient: on held rows, the bound's multiplier
+            g += c
+            xl, gl = x.tolist(), g.tolist()
             settled = True
             for i in rng:
                 s = side[i]
@@ -69,12 +72,9 @@ class ActiveSetSolver:
                     elif xl[i] > hi[i] + _TOL:
                         side[i] = 1
                         settled = False
-                else:
-                    # the multiplier: g_i = (H x + c)_i = big (bound_i - x_i) on a held row
-                    g = big * (bound[i] - xl[i])
-                    if (g < -_TOL) if s < 0 else (g > _TOL):  # the bound pulls instead of holding
-                        side[i] = 0
-                        settled = False
+                elif (gl[i] < -_TOL) if s < 0 else (gl[i] > _TOL):  # the bound pulls instead of holding
+                    side[i] = 0
+                    settled = False
             if settled:
                 self.iterations = k
                 return x

@@ -117,6 +117,8 @@ class QPController(KinematicSolver):
         self._e6_pos, self._e6_rot = self._e6[:3], self._e6[3:]
         self._Jw = np.empty((6, n))  # cost-weighted pose Jacobian
         self._g = np.empty(n)
+        self._R_err = np.empty((3, 3))
+        self._inv_gain2 = 1.0 / cfg.task_gain ** 2
         self._dt = _NAN
         self._step_max = np.empty((2, 2, n))  # [rad] -v_max dt (rows of [0]), v_max dt ([1])
         self._H = np.empty((n, n))
@@ -292,13 +294,13 @@ class QPController(KinematicSolver):
         """
         e, Jw = self._e6, self._Jw
         np.subtract(hp, p, out=self._e6_pos)
-        self._e6_rot[:] = pin.log3(np.dot(hr, R.T))
+        np.copyto(self._e6_rot, pin.log3(np.dot(hr, R.T, out=self._R_err)))
         e *= self._cost6_gain  # gain C e
         np.multiply(J6, self._cost6, out=Jw)
         np.dot(Jw.T, Jw, out=H)
         c -= np.dot(e, Jw, out=self._g)
-        gain = self.cfg.task_gain
-        return float(np.dot(e, e)) / (gain * gain)
+        e0, e1, e2, e3, e4, e5 = e.tolist()
+        return (e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4 + e5 * e5) * self._inv_gain2
 
     # -- a whole motion ------------------------------------------------------------------------
     def solve_to(

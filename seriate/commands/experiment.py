@@ -233,7 +233,11 @@ def run(args) -> int:
             res = run_episode(cfg, model, seed, rescramble=args.rescramble, cache=cache,
                               stream=args.stream, keep_images=args.figures)
             if args.figures:
-                write_outputs(res, folder / f"{model}-seed{seed}")
+                out = folder / f"{model}-seed{seed}"
+                write_outputs(res, out)
+                print(f"\n{model}, seed {seed}: {res.actions_text() or 'no action'}\n"
+                      f"  structure built: {res.structure_text()} ({'complete seriation' if res.complete else 'not complete'})"
+                      f"\n  figures and animation: {out}", flush=True)
             return res.row()
         except SeriateError as exc:  # one episode's failure (a layout, a solver) is a row, not the end
             return {"model": model, "seed": seed, "n_cups": cfg.world.n_cups, "rescramble": args.rescramble,

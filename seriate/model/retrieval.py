@@ -429,7 +429,11 @@ class Retrieval:
                 SAO[k, 1:] = np.maximum(SAO[k, 1:], self.S_F[k, :-1])  # forward: activation flows on
         self.SAO = SAO
         # eq. 17: the first node's predecessors are the visible CAs of the hand and the target
-        visible_ok = 1.0 if it is not None and (pc.alone(it.target) or pc.held.get(it.hand) == it.target) else 0.0
+        # (for MCS the higher level knows the unit it built: the unit's structure stands in)
+        visible_ok = 1.0 if it is not None and (
+            pc.alone(it.target) or pc.held.get(it.hand) == it.target
+            or (self.model == "mcs" and it.goal is not None and pc.parent.get(it.target) is None
+                and pc.tree(it.target) == set(it.goal.unit))) else 0.0
         pred_V = np.zeros_like(self.V)
         pred_S = np.zeros_like(self.V)
         pred_V[:, 0], pred_S[:, 0] = self.v_star, visible_ok

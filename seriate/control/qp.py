@@ -31,7 +31,7 @@ from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
-from .tasks import gaze_angle, gaze_task, orientation_task, pose_task, position_task, rotation_angle
+from .tasks import gaze_angle, gaze_task, orientation_task, rotation_angle
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
@@ -119,6 +119,8 @@ class QPController(KinematicSolver):
         self._g = np.empty(n)
         self._R_err = np.empty((3, 3))
         self._inv_gain2 = 1.0 / cfg.task_gain ** 2
+        self._e_ready: bytes | None = None  # kinematics key at which _e6 holds the hand's raw error
+        self._w2_gain_pos = cfg.position_cost ** 2 * cfg.task_gain
         self._dt = _NAN
         self._step_max = np.empty((2, 2, n))  # [rad] -v_max dt (rows of [0]), v_max dt ([1])
         self._H = np.empty((n, n))
@@ -141,6 +143,12 @@ class QPController(KinematicSolver):
         key = q.tobytes()
         if key != self._cache_key:
             m, d, sv = self._model, self._data, self._sv
+            if len(self._frames) == 1:  # the usual case: one hand (or one eye)
+                fid = self._frames[0]
+                J = pin.computeFrameJacobian(m, d, q, fid, _LWA)
+                M = d.oMf[fid]
+                self._cache_key, self._cache = key, ((M.translation, M.rotation, J[:, sv]),)
+                return self._cache
             out = []
             for fid in self._frames:
                 J = pin.computeFrameJacobian(m, d, q, fid, _LWA)  # along the chain; sets d.oMf[fid]
@@ -151,20 +159,30 @@ class QPController(KinematicSolver):
 
     def errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
         """Position [m], rotation [rad] and gaze [rad] errors at ``q`` (nan: task not active)."""
-        return self._errors(self._check_q(q), targets)
+        out = self._errors(self._check_q(q), targets)
+        self._e_ready = None  # the hand error buffer may hold other targets' error now
+        return out
 
     def _errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
+        """The errors at q; leaves the hand's raw error in ``_e6`` for the next step's task."""
         kin = self._kinematics(q)
         pe = re = ge = _NAN
         E = 0.0
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
         w2 = self._w2
         if hp is not None:
-            pe = math.dist(hp.tolist() if isinstance(hp, np.ndarray) else hp, kin[0][0].tolist())
-            E = w2["position"] * pe * pe
+            np.subtract(hp, kin[0][0], out=self._e6_pos)  # as tasks.position_task
+            e0, e1, e2 = self._e6_pos.tolist()
+            pe2 = e0 * e0 + e1 * e1 + e2 * e2
+            pe = math.sqrt(pe2)
+            E = w2["position"] * pe2
         if hr is not None:
-            re = rotation_angle(kin[0][1], hr)
-            E += w2["orientation"] * re * re
+            np.copyto(self._e6_rot, pin.log3(np.dot(hr, kin[0][1].T, out=self._R_err)))  # tasks.orientation_task
+            e3, e4, e5 = self._e6_rot.tolist()
+            re2 = e3 * e3 + e4 * e4 + e5 * e5
+            re = math.sqrt(re2)  # the rotation angle
+            E += w2["orientation"] * re2
+        self._e_ready = self._cache_key  # _e6 is the hand's error at this q
         if gp is not None:
             angles = [gaze_angle(k[0], k[1], gp) for k in kin[self._first_eye:]]
             E += w2["gaze"] * sum(a * a for a in angles)
@@ -214,6 +232,7 @@ class QPController(KinematicSolver):
             self._check_targets(targets)
             self._targets_key = key
             self._kappa = 1.0  # new targets: plain LM damping again
+            self._e_ready = None
         if dt != self._dt:
             if not (dt > 0.0 and math.isfinite(dt)):
                 raise ControlError(f"control step dt = {dt!r} s must be a positive number")
@@ -240,7 +259,7 @@ class QPController(KinematicSolver):
             first = False
         elif hp is not None:
             p, _, J6 = kin[0]
-            E0 += _add_task(H, c, first, w2["position"], gain, *position_task(p, J6, hp))
+            E0 += self._add_position_task(H, c, p, J6, hp)  # = position_task, into buffers
             first = False
         elif hr is not None:
             _, R, J6 = kin[0]
@@ -287,14 +306,36 @@ class QPController(KinematicSolver):
             info={"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": status},
         )
 
+    def _add_position_task(self, H, c, p, J6, hp) -> float:
+        """H = cost^2 J^T J, c -= cost^2 gain J^T e of the position task (tasks.position_task).
+
+        Returns ``cost^2 |e|^2``, the task's share of the Levenberg-Marquardt damping.
+        """
+        e = self._e6_pos
+        if self._e_ready is not self._cache_key:  # else: left there by the last step's _errors
+            np.subtract(hp, p, out=e)
+        self._e_ready = None
+        J = J6[:3]
+        np.dot(J.T, J, out=H)
+        w2 = self._w2["position"]
+        if w2 != 1.0:
+            H *= w2
+        g = np.dot(e, J, out=self._g)
+        g *= self._w2_gain_pos
+        c -= g
+        e0, e1, e2 = e.tolist()
+        return w2 * (e0 * e0 + e1 * e1 + e2 * e2)
+
     def _add_pose_task(self, H, c, p, R, J6, hp, hr) -> float:
         """H = (C J)^T (C J), c -= gain (C J)^T C e of the pose task (tasks.pose_task), C = diag(cost).
 
         Returns ``|C e|^2``, the task's share of the Levenberg-Marquardt damping.
         """
         e, Jw = self._e6, self._Jw
-        np.subtract(hp, p, out=self._e6_pos)
-        np.copyto(self._e6_rot, pin.log3(np.dot(hr, R.T, out=self._R_err)))
+        if self._e_ready is not self._cache_key:  # else: left there by the last step's _errors
+            np.subtract(hp, p, out=self._e6_pos)
+            np.copyto(self._e6_rot, pin.log3(np.dot(hr, R.T, out=self._R_err)))
+        self._e_ready = None
         e *= self._cost6_gain  # gain C e
         np.multiply(J6, self._cost6, out=Jw)
         np.dot(Jw.T, Jw, out=H)

@@ -133,7 +133,7 @@ class Executor:
         ok = run_all(done, prim.carry(servo, side, np.array([held_pos[0], held_pos[1], carry_z]), c.hand_duration,
                                       c.reach_tolerance, c.segment_timeout, "lift"))
         over = prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
-                          c.reach_tolerance, c.segment_timeout)
+                          c.place_tolerance, c.segment_timeout)  # right above the seat before lowering
         ok = run_all(done, over) and ok
         if not over.ok and over.remaining > c.put_down_distance:  # not over the recipient: put it down here
             here, _ = self.scene.cup_pose(cup)

@@ -50,21 +50,24 @@ class ImitationConfig:
         doc="cost of the hand orientation task of the child's arm (keeps a carried cup upright)",
     )
     motor_gain: float = param(
-        0.5, lo=0.0, lo_open=True, hi=1.0,
+        0.3, lo=0.0, lo_open=True, hi=1.0,
         doc="position gain of the joint servos in the imitation world (the child's arm holds a cup level)",
     )
     settle_time: float = param(0.5, lo=0.0, hi=5.0, unit="s", doc="longest wait for the hand to settle before a grasp")
     settle_angle: float = param(
         0.02, lo=0.0, hi=1.0, unit="rad", doc="the hand has settled when its rotation is this close to the commanded"
     )
-    move_duration: float = param(1.0, lo=0.1, hi=10.0, unit="s", doc="duration of a reach or carry segment")
-    hand_duration: float = param(0.4, lo=0.05, hi=10.0, unit="s", doc="duration of a short segment")
+    move_duration: float = param(1.4, lo=0.1, hi=10.0, unit="s", doc="duration of a reach or carry segment")
+    hand_duration: float = param(0.6, lo=0.05, hi=10.0, unit="s", doc="duration of a short segment")
     segment_timeout: float = param(1.0, lo=0.0, hi=20.0, unit="s", doc="extra time a segment may take")
     put_down_distance: float = param(
         0.02, lo=0.0, hi=0.5, unit="m",
         doc="a carry that stops farther than this from above the recipient puts the cup down where it is",
     )
     reach_tolerance: float = param(0.012, lo=0.001, hi=0.2, unit="m", doc="palm this close counts as there")
+    place_tolerance: float = param(
+        0.003, lo=0.0005, hi=0.05, unit="m", doc="the carried cup this close above its seat before it is lowered"
+    )
     grasp_reach: float = param(
         0.03, lo=0.0, hi=0.2, unit="m",
         doc="a grasp closes only if the palm is within the cup's rim radius plus this of its rim centre (physics)",

@@ -9,7 +9,13 @@ that carry the hand (torso and arm), the others keep their value, as they do in 
 posture task holds them. One step = kinematics, Jacobians and QP (and the
 integration of the step). Targets come from forward kinematics of seeded random configurations;
 each target starts from the same home posture and runs until reached (1 mm, 0.01 rad) or 200
-steps. The two controllers alternate target by target, so machine load hits both alike.
+steps. The controllers alternate target by target, so machine load hits all alike. Success
+criterion and tolerances are the same for all (reached: 1 mm and 0.01 rad at the end).
+
+seriate runs twice: with its defaults (each step's box QP solved exactly by a warm-started active
+set, seriate/control/box_qp.py, and by the persistent OSQP workspace when that does not settle
+in 4 iterations; the table reports the share of steps that went to OSQP) and with
+``active_set_iterations=0`` (every step through OSQP), for reference. The ratio is the default's.
 
     python benchmarks/ik_bench.py [--targets 100] [--seed 0]
 
@@ -20,6 +26,7 @@ of our median step time over pink's (its fastest backend among daqp, proxqp, osq
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import time
@@ -40,6 +47,8 @@ POSITION_TOL = 1e-3  # [m]
 ROTATION_TOL = 1e-2  # [rad]
 # the controller's defaults; velocity limits as in the URDF for both (pink has no speed cap)
 CFG = ControlConfig(max_joint_speed=100.0)
+OURS = "seriate qp (default)"  # active set, OSQP fallback: the figure the ratio is taken of
+OSQP_ONLY = "seriate qp (osqp only)"  # every step through the OSQP workspace, for reference
 ROBOTS = {  # bench name -> (reference arm, what pink runs on)
     "panda (7 DOF)": "panda",
     "so_arm (5 DOF)": "so_arm",
@@ -48,11 +57,19 @@ ROBOTS = {  # bench name -> (reference arm, what pink runs on)
 
 
 class Ours:
-    name = "seriate qp (osqp)"
+    """seriate's controller: by default the exact active-set solve, OSQP when it does not settle."""
 
-    def __init__(self, robot: RobotModel, arm: ReferenceArm, q_home: np.ndarray):
-        self.ctl = QPController(robot, arm.joints, arm.hand_frame, config=CFG)
+    def __init__(self, robot: RobotModel, arm: ReferenceArm, q_home: np.ndarray, osqp_only: bool = False):
+        cfg = dataclasses.replace(CFG, active_set_iterations=0) if osqp_only else CFG
+        self.name = OSQP_ONLY if osqp_only else OURS
+        self.ctl = QPController(robot, arm.joints, arm.hand_frame, config=cfg)
         self.q_home = q_home
+        self.steps = 0
+
+    @property
+    def osqp_share(self) -> float:
+        """Fraction of the steps solved by OSQP."""
+        return self.ctl.backend_steps / max(self.steps, 1)
 
     def run(self, targets: Targets, times: list) -> tuple[np.ndarray, int]:
         q, step, clock = self.q_home, self.ctl.step, time.perf_counter
@@ -60,6 +77,7 @@ class Ours:
             t0 = clock()
             r = step(q, targets, DT)
             times.append(clock() - t0)
+            self.steps += 1
             q = r.q
             if _reached(r.position_error, r.rotation_error):
                 break
@@ -144,14 +162,16 @@ def bench_robot(label: str, key: str, n_targets: int, seed: int, pink_solvers: l
     q_home = np.clip(pin.neutral(robot.model), robot.q_min, robot.q_max)
     q_home[ours.ctl._iq] = ours.ctl.q_posture
     ours.q_home = q_home
+    osqp_only = Ours(robot, arm, q_home, osqp_only=True)
     q_posture = q_home.copy()  # pink's posture target: mid-range for our joints, home elsewhere
     targets = _targets(robot, arm, ours.ctl, q_home, n_targets, seed)
     peers = [Pink(robot.model, arm, q_home, q_posture, s) for s in pink_solvers]
+    runners = [ours, osqp_only] + peers
     rows = {}
-    for runner in [ours] + peers:
+    for runner in runners:
         rows[runner.name] = dict(times=[], pos=[], rot=[], steps=[], reached=0)
     for tg in targets:  # alternate target by target
-        for runner in [ours] + peers:
+        for runner in runners:
             row = rows[runner.name]
             q, k = runner.run(tg, row["times"])
             pe, re = _final_errors(robot, arm, q, tg)
@@ -167,8 +187,9 @@ def bench_robot(label: str, key: str, n_targets: int, seed: int, pink_solvers: l
             "median_pos_err_mm": float(np.median(row["pos"]) * 1e3),
             "median_rot_err_rad": float(np.median(row["rot"])),
             "median_steps": float(np.median(row["steps"])),
-            "solver_failures": getattr(next(r for r in [ours] + peers if r.name == name), "failures", 0),
+            "solver_failures": getattr(next(r for r in runners if r.name == name), "failures", 0),
         }
+    out["osqp_share"] = {r.name: r.osqp_share for r in (ours, osqp_only)}
     return out
 
 
@@ -184,22 +205,26 @@ def main() -> int:
     pink_solvers = [s for s in ("daqp", "proxqp", "osqp") if s in qpsolvers.available_solvers]
     results = [bench_robot(label, key, args.targets, args.seed, pink_solvers) for label, key in ROBOTS.items()]
 
-    print(f"{'robot':16} {'controller':20} {'median us/step':>14} {'success':>8} {'pos err mm':>10} "
+    print(f"{'robot':16} {'controller':24} {'median us/step':>14} {'success':>8} {'pos err mm':>10} "
           f"{'rot err rad':>11} {'steps':>6}")
     summary = []
     for res in results:
         runs = res["runs"]
-        ours = runs[Ours.name]
+        ours = runs[OURS]
         pink_name = min((n for n in runs if n.startswith("pink")), key=lambda n: runs[n]["median_us"])
         for name, r in runs.items():
-            print(f"{res['robot']:16} {name:20} {r['median_us']:14.1f} {r['success']:8.2f} "
+            print(f"{res['robot']:16} {name:24} {r['median_us']:14.1f} {r['success']:8.2f} "
                   f"{r['median_pos_err_mm']:10.3f} {r['median_rot_err_rad']:11.4f} {r['median_steps']:6.0f}")
         ratio = ours["median_us"] / runs[pink_name]["median_us"]
-        print(f"{'':16} -> ours / {pink_name} = {ratio:.3f}")
+        print(f"{'':16} -> ours / {pink_name} = {ratio:.3f}; osqp only / {pink_name} = "
+              f"{runs[OSQP_ONLY]['median_us'] / runs[pink_name]['median_us']:.3f}; steps through OSQP: "
+              f"{res['osqp_share'][OURS]:.1%} (default)")
         summary.append({
             "robot": res["robot"], "ours_us": round(ours["median_us"], 2),
             "pink_us": round(runs[pink_name]["median_us"], 2), "pink_backend": pink_name,
             "ratio": round(ratio, 3), "ours_success": ours["success"], "pink_success": runs[pink_name]["success"],
+            "osqp_only_us": round(runs[OSQP_ONLY]["median_us"], 2), "osqp_only_success": runs[OSQP_ONLY]["success"],
+            "ours_osqp_share": round(res["osqp_share"][OURS], 4),
             "pink_all_us": {n: round(r["median_us"], 2) for n, r in runs.items() if n.startswith("pink")},
         })
     worst = max(s["ratio"] for s in summary)

@@ -54,7 +54,7 @@ class ActiveSetSolver:
                     b = lo[i] if side[i] < 0 else hi[i]
                     M[i, i] += big
                     rhs[i] += big * b
-                x, info = dposv(M, rhs, overwrite_a=1, overwrite_b=1)[1:]
+                x, info = dposv(M.T, rhs, overwrite_a=1, overwrite_b=1)[1:]  # M.T: Fortran order, no copy
             else:
                 x, info = dposv(H, rhs, overwrite_b=1)[1:]  # closed form: the unconstrained step
             if info:

@@ -321,7 +321,8 @@ class QPController(KinematicSolver):
         if w2 != 1.0:
             H *= w2
         g = np.dot(e, J, out=self._g)
-        g *= self._w2_gain_pos
+        if self._w2_gain_pos != 1.0:
+            g *= self._w2_gain_pos
         c -= g
         e0, e1, e2 = e.tolist()
         return w2 * (e0 * e0 + e1 * e1 + e2 * e2)

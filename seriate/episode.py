@@ -252,6 +252,9 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
         acts_begun = 0
         before, hand_xy = None, None
         while not retrieval.finished and acts_begun <= icfg.max_acts:
+            if scene.time - t_start > icfg.max_time:
+                res.error = f"the imitation took longer than imitation.max_time = {icfg.max_time} s"
+                break
             cmd = state["pending"]
             if cmd is None:
                 executor.servo.hold(executor.servo.dt)

@@ -91,4 +91,5 @@ class ImitationConfig:
     ready_x: float = param(0.30, lo=-1.0, hi=1.0, unit="m", doc="world X of the hands' ready position")
     ready_side: float = param(0.15, lo=0.0, hi=1.0, unit="m", doc="|Y| of the hands' ready position")
     ready_height: float = param(0.13, lo=0.0, hi=1.0, unit="m", doc="height of the ready position above the table")
+    max_time: float = param(180.0, lo=1.0, hi=3600.0, unit="s", doc="longest simulated time of one imitation")
     max_acts: int = param(12, lo=1, hi=100, doc="most combining acts the child attempts in one imitation")

@@ -180,3 +180,48 @@ def test_nesting_is_deterministic(five_nested):
         again.close()
     for x, y in zip(five_nested[1], frames):
         assert np.array_equal(x, y)
+
+
+def test_a_carried_nest_keeps_its_cups_at_the_demonstrations_physics_settings():
+    """Five nested cups lifted 8 cm, carried 25 cm and put down by a fixed constraint, at the
+    world's time step and contact threshold (seriate.world.config), as the caretaker carries
+    them: no inner cup sinks through a floor, climbs a wall or falls out. (The cylinder floors
+    did not pass this: the nest was still rocking 1.5 s after it was put down.)"""
+    from seriate.world.config import WorldConfig
+
+    w = WorldConfig()
+    scene = Scene()
+    try:
+        c = scene.cid
+        _nest_five(scene)  # nested at 240 Hz: the demonstration lowers cups gently, not dropping them
+        p.setPhysicsEngineParameter(fixedTimeStep=w.time_step, numSolverIterations=w.solver_iterations,
+                                    contactBreakingThreshold=w.contact_breaking_threshold, physicsClientId=c)
+        for k in range(5):
+            p.changeDynamics(scene.bodies[k], -1, lateralFriction=w.cup_friction, physicsClientId=c)
+        pos, orn = p.getBasePositionAndOrientation(scene.bodies[4], physicsClientId=c)
+        hand = p.createMultiBody(0.5, -1, -1, pos, physicsClientId=c)  # a massive, non-colliding grip
+        fix = p.createConstraint(hand, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0), (0, 0, 0), pos, physicsClientId=c)
+        grip = p.createConstraint(hand, -1, scene.bodies[4], -1, p.JOINT_FIXED, (0, 0, 0), (0, 0, 0), (0, 0, 0),
+                                  physicsClientId=c)
+
+        def move(dx: float, dz: float, seconds: float) -> None:
+            nonlocal pos
+            start, n = np.array(pos), int(round(seconds / w.time_step))
+            for i in range(1, n + 1):
+                s = 0.5 - 0.5 * math.cos(math.pi * i / n)  # smooth time scaling
+                pos = tuple(start + s * np.array([dx, 0.0, dz]))
+                p.changeConstraint(fix, pos, orn, maxForce=50.0, physicsClientId=c)
+                p.stepSimulation(physicsClientId=c)
+
+        move(0.0, 0.08, 0.4)
+        move(0.25, 0.0, 1.0)
+        move(0.0, -0.08 + 0.003, 0.4)
+        p.removeConstraint(grip, physicsClientId=c)
+        p.removeConstraint(fix, physicsClientId=c)
+        scene.run(1.5)
+        for k in range(4):
+            _assert_inside(scene, k, k + 1)
+        for k in range(5):
+            assert scene.speed(k) < 1e-3
+    finally:
+        scene.close()

@@ -367,7 +367,8 @@ def test_cup_file_matches_its_spec(client, k):
     spec = robots.cup_spec(k)
     body = _load(client, robots.cup_file(k))
     shapes = p.getCollisionShapeData(body, -1, physicsClientId=client)
-    assert len(shapes) == 1 + spec.n_walls and spec.n_walls >= 16
+    assert len(shapes) == cups.N_FLOOR_BOXES + spec.n_walls and spec.n_walls >= 16
+    assert all(s[2] == p.GEOM_BOX for s in shapes)  # box-box pairs only: no GJK
     lo, hi = (np.array(v) for v in p.getAABB(body, -1, physicsClientId=client))
     # getAABB adds PyBullet's collision margins (~2 mm) on every side
     assert spec.height < hi[2] - lo[2] < spec.height + 0.005

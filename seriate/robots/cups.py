@@ -1,15 +1,27 @@
 """Nesting cups of graded sizes as PyBullet-friendly URDF compounds (paper, sections 1 and 6).
 
-Cup ``k`` (0 = smallest, up to :data:`N_CUP_SIZES` - 1) is one rigid link made of a floor disc
-and :data:`N_WALLS` flat wall boxes tilted outwards by :data:`TAPER` (wider at the rim). Mesh
-cups, concave trimeshes and convex-hull decompositions do not nest in PyBullet; a compound of
-boxes does. A scene with N cups uses cups 0..N-1.
+Cup ``k`` (0 = smallest, up to :data:`N_CUP_SIZES` - 1) is one rigid link made of a floor and
+:data:`N_WALLS` flat wall boxes tilted outwards by :data:`TAPER` (wider at the rim). Mesh cups,
+concave trimeshes and convex-hull decompositions do not nest in PyBullet; a compound of boxes
+does. A scene with N cups uses cups 0..N-1.
+
+The floor is one thin square box (:data:`N_FLOOR_BOXES`) whose corners reach halfway into the
+walls (shapes of one link may overlap). Every pair of shapes is then box-box, which Bullet
+solves in closed form; a floor cylinder is a GJK pair against every wall box and floor near it,
+and made a carried nest of five cups cost ~3 times as much per physics step
+(benchmarks/README.md, sim_bench). A smaller cup inside stands with its ring of wall bottoms on
+the square's four corners (arcs of 10 .. 40 deg around its diagonals,
+narrower for larger cups).
 
 Cup frame: origin at the centre of the bottom edge of the walls (the plane the cup stands on),
 +Z along the axis towards the opening. All sizes [m], masses [kg]. A cup stands on the ring of
-its wall bottoms; the floor is raised :data:`FLOOR_LIFT` above it (a flat floor disc on a plane
-rocks in PyBullet). Every cup's URDF sets PyBullet's friction anchor, which stops resting cups
-from creeping (without it a stack of five drifts ~0.3 mm/s).
+its wall bottoms; the floor is raised :data:`FLOOR_LIFT` above it. Tried in the demonstration
+(120 Hz) and rejected: a floor flush with the walls (a cup inside then stands floor on floor,
+and thin box on thin box tunnels when a loaded nest is lifted: inner cups sank through the
+floors), and two or three crossed squares under a raised floor (the wall ring crosses more box
+edges; nested cups walked up their container's wall or fell over). Every cup's URDF sets
+PyBullet's friction anchor, which stops resting cups from creeping (without it a stack of five
+drifts ~0.3 mm/s).
 
 Sizes: cup k stands on the floor of any larger cup, entirely below its rim, with a radial
 clearance of at least :data:`MIN_CLEARANCE` between the polygonal walls (PyBullet keeps bodies
@@ -33,6 +45,7 @@ from .urdf_writer import Link, Robot, Shape, compound, to_urdf
 
 N_CUP_SIZES = 8
 N_WALLS = 24  # wall boxes per cup (>= 16)
+N_FLOOR_BOXES = 1  # square floor boxes, each turned by 90 / N_FLOOR_BOXES deg from the last
 TAPER = math.radians(3.0)  # [rad] wall angle from the vertical
 WALL_THICKNESS = 0.0023  # [m]
 FLOOR_THICKNESS = 0.0015  # [m]
@@ -116,9 +129,14 @@ def _check_index(k: int) -> None:
 
 
 def _shapes(rim: float, base: float, h: float) -> list[Shape]:
-    """Floor cylinder then the wall boxes of a cup with these outer radii and height."""
+    """Floor boxes then the wall boxes of a cup with these outer radii and height."""
     t, f, a, n = WALL_THICKNESS, FLOOR_THICKNESS, TAPER, N_WALLS
-    shapes = [Shape("cylinder", (base - t / 2.0, f), (0.0, 0.0, FLOOR_LIFT + f / 2.0))]
+    # square floor boxes with their corners halfway into the walls, at wall face centres (the
+    # corners point at 45 + 90 / N_FLOOR_BOXES * i deg, multiples of 360 / N_WALLS = 15 deg)
+    side = 2.0 * (base - t / 2.0) / math.sqrt(2.0)
+    turn = 0.5 * math.pi / N_FLOOR_BOXES
+    shapes = [Shape("box", (side, side, f), (0.0, 0.0, FLOOR_LIFT + f / 2.0), (0.0, 0.0, turn * i))
+              for i in range(N_FLOOR_BOXES)]
     zm = h / 2.0
     r_face = base + zm * math.tan(a)
     r_c = r_face - 0.5 * t * math.cos(a)  # box centre, moved inwards along the face normal
@@ -189,7 +207,8 @@ def cup_robot(k: int) -> Robot:
         f"{s.rim_radius:.4f} m, outer base radius {s.base_radius:.4f} m,\nheight {s.height:.4f} m, "
         f"wall {s.wall_thickness:.4f} m, floor {s.floor_thickness:.4f} m "
         f"({s.floor_lift:.4f} m up), taper "
-        f"{math.degrees(s.taper):.1f} deg, {s.n_walls} wall boxes, mass {s.mass * 1000:.1f} g.\n"
+        f"{math.degrees(s.taper):.1f} deg, {s.n_walls} wall boxes, mass {s.mass * 1000:.1f} g,\n"
+        f"floor: {N_FLOOR_BOXES} square box(es), corners in the walls.\n"
         f"Frame: origin at the centre of the walls' bottom edge, +Z towards the opening.\n"
         f"Load in PyBullet with flags=URDF_USE_INERTIA_FROM_FILE."
     )

@@ -155,6 +155,8 @@ class Executor:
             run_all(done, prim.carry(servo, side, up, c.hand_duration, c.reach_tolerance, c.segment_timeout, "nudge"))
             seat = np.array([up[0], up[1], seat[2]])
         run_all(done, prim.release(servo, side))
+        if ok_recipient:
+            perception.placed(cmd.target, cmd.recipient)
         self.held[side] = None
         self.shaped[side] = False
         servo.hold(c.release_settle)

@@ -7,7 +7,9 @@
   never carried over (section 6.2: generalisation over position), so a rescrambled array is
   found as well as the demonstrated one.
 - Object recognition (``seriate.model.recognition``) runs on the frames and tracks a cup that
-  vanishes inside another (it moves with its container). A cup is placed at the median of the
+  vanishes inside another (it moves with its container). A cup out of sight keeps the container
+  the child last knew it in: seen, or where it put the cup itself (a cup hidden behind the arm
+  is not taken for nested). A cup is placed at the median of the
   centres measured while it was seen whole (its apparent width near the largest seen, not cut by
   the arm) since it last moved. The perceived
   nesting forest: a hidden
@@ -29,7 +31,7 @@ from scipy.optimize import linear_sum_assignment
 
 from ..model.attention import Attention
 from ..model.config import ModelConfig
-from ..model.recognition import OUTSIDE, ObjectRecognition
+from ..model.recognition import ObjectRecognition
 from ..model.retrieval import Percept
 from ..model.units import COLOUR, LOCATION, SHAPE, SIZE
 
@@ -113,6 +115,11 @@ class Perception:
         self.full_radius: dict[str, float] = {}  # learned id -> largest apparent radius [m]
         self.whole_seen: dict[str, np.ndarray] = {}  # learned id -> centre [m] when last seen whole
         self.history: dict[str, list] = {}  # learned id -> centres seen whole since it last moved
+        self.known_parent: dict[str, str | None] = {}  # learned id -> container, as last known
+
+    def placed(self, cup: str, into: str) -> None:
+        """The child put ``cup`` into (or onto) ``into`` itself: it knows where it is when hidden."""
+        self.known_parent[cup] = into
 
     @property
     def bound(self) -> bool:
@@ -167,7 +174,7 @@ class Perception:
         r = self._narrow(i)
         return bool(self.frame.visible[i]) and r >= WHOLE * self.full_radius.get(lid, r)
 
-    def best_centre(self, lid: str) -> np.ndarray:
+    def best_centre(self, lid: str, depth: int = 0) -> np.ndarray:
         """Where the cup is, as well as the child can tell: its centre when seen whole now; when it
         is cut by the arm, where it was last seen whole; when hidden, where its container is."""
         i = self.ids.index(self.seen_id(lid))
@@ -175,10 +182,9 @@ class Perception:
             if lid not in self.whole_seen:
                 return np.asarray(self.frame.positions[i], float)
             return self.whole_seen[lid]  # the median of where it was seen whole since it last moved
-        k = int(self.rec.inside[i])
-        inv = {v: key for key, v in self.binding.items()}
-        if k != OUTSIDE and self.ids[k] in inv and inv[self.ids[k]] != lid:
-            return self.best_centre(inv[self.ids[k]])
+        container = self.known_parent.get(lid)
+        if container is not None and container != lid and container in self.binding and depth < len(self.binding):
+            return self.best_centre(container, depth + 1)
         if lid in self.whole_seen:  # out of sight (behind the arm): where it was last seen whole
             return self.whole_seen[lid]
         return self.last_seen.get(lid, np.full(3, np.nan))
@@ -209,10 +215,8 @@ class Perception:
         parent: dict[str, str | None] = {c: None for c in self.binding}
         vis = {c: bool(f.visible[i]) for c, i in idx.items()}
         for c, i in idx.items():
-            if not vis[c]:
-                k = int(rec.inside[i])
-                if k != OUTSIDE and self.ids[k] in inv:
-                    parent[c] = inv[self.ids[k]]
+            if not vis[c]:  # out of sight: where the child last knew it (seen, or put there itself)
+                parent[c] = self.known_parent.get(c)
         shown = [c for c in idx if vis[c] and np.all(np.isfinite(g.centre[idx[c]]))]
         for a in shown:
             ia = idx[a]
@@ -237,6 +241,8 @@ class Perception:
         for c in held.values():
             if c is not None:
                 parent[c] = None
+        for c in shown:
+            self.known_parent[c] = parent[c]
         pos = {c: (np.asarray(rec.position[i], float) if np.all(np.isfinite(rec.position[i]))
                    else self.last_seen.get(c, np.full(3, np.nan))) for c, i in idx.items()}
         sal = {c: float(self.saliency[i]) for c, i in idx.items()}

@@ -21,6 +21,8 @@ lost in rounding when they are small, near the target).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg.lapack import dposv
 
@@ -62,6 +64,8 @@ class ActiveSetSolver:
             g = np.dot(H, x)  # the gradient: on held rows, the bound's multiplier
             g += c
             xl, gl = x.tolist(), g.tolist()
+            if not math.isfinite(sum(gl)):
+                break  # non-finite data: OSQP rejects it with a message
             settled = True
             for i in rng:
                 s = side[i]

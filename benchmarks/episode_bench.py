@@ -5,7 +5,8 @@ ground-truth source with --source ground_truth), learns, and imitates with multi
 satisfaction. The table splits the wall time into physics (PyBullet steps), rendering
 (TinyRenderer), feature extraction, the model (attention, recognition, cell assemblies,
 perception and retrieval) and IK + control (the rest: kinematic solvers, primitives, world
-states). Last line: one JSON object with ratio = wall time / simulated time and target 0.2.
+states), and gives the process's CPU time (what the wall time would be on an idle core). Last
+line: one JSON object with ratio = wall time / simulated time, cpu_ratio, and target 0.2.
 
     OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/episode_bench.py [--cups 5] [--seed 0]
 """
@@ -35,8 +36,12 @@ def main(argv=None) -> int:
     from seriate.config import load_config
     from seriate.episode import run_episode
 
+    import time
+
     cfg = load_config(None, {"world.n_cups": args.cups, "camera.source": args.source})
+    cpu0 = time.process_time()
     res = run_episode(cfg, args.model, args.seed)
+    cpu = time.process_time() - cpu0  # [s] this process's CPU time: the wall time on an idle core
     t = res.timings
     sim = res.simulated_time
     rows = [("physics", t.physics), ("rendering", t.rendering), ("features", t.features),
@@ -48,11 +53,14 @@ def main(argv=None) -> int:
     for name, v in rows:
         print(f"{name:<14}{v:>10.2f}{v / t.total if t.total else 0:>8.2f}{v / sim if sim else 0:>8.3f}")
     ratio = t.total / sim if sim else float("inf")
+    print(f"{'CPU time':<14}{cpu:>10.2f}{cpu / t.total if t.total else 0:>8.2f}{cpu / sim if sim else 0:>8.3f}"
+          "   (wall exceeds CPU when the machine is shared)")
     print(json.dumps({"benchmark": "episode_bench", "cups": args.cups, "source": args.source,
                       "simulated_s": round(sim, 3), "wall_s": round(t.total, 3),
                       "physics_s": round(t.physics, 3), "rendering_s": round(t.rendering, 3),
                       "features_s": round(t.features, 3), "model_s": round(t.model, 3),
-                      "ik_control_s": round(t.ik_and_control, 3), "complete": res.complete,
+                      "ik_control_s": round(t.ik_and_control, 3), "cpu_s": round(cpu, 3),
+                      "cpu_ratio": round(cpu / sim, 4) if sim else None, "complete": res.complete,
                       "ratio": round(ratio, 4), "target": 0.2}))
     return 0
 

@@ -8,9 +8,12 @@ Each step solves, over the step ``Delta_q`` [rad] of the controlled joints::
 with tasks for the hand position, the hand orientation and the gaze of one or more eyes
 (tasks.py) and Levenberg-Marquardt damping ``mu = lm_damping * sum |cost_i gain e_i|^2 + damping``
 (Sugihara 2011, as pink's ``lm_damping``): far from a target the step shrinks, so an unreachable
-target settles at the closest reachable point instead of oscillating. The default QP solver is a
-persistent OSQP workspace (set up once, updated and warm-started per step); "daqp" and "proxqp"
-run through qpsolvers. The step returned is clipped into the box, so no limit is ever exceeded.
+target settles at the closest reachable point instead of oscillating. Each step's QP is first
+solved exactly by a warm-started active set (box_qp.py: the last step's set of joints on a bound,
+checked against the KKT conditions); when that does not settle in ``active_set_iterations``, by
+the QP solver: a persistent OSQP workspace by default (set up once, updated and warm-started),
+or "daqp" / "proxqp" through qpsolvers. The step returned is clipped into the box, so no limit
+is ever exceeded.
 """
 
 from __future__ import annotations

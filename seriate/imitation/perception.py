@@ -33,7 +33,7 @@ from ..model.attention import Attention
 from ..model.config import ModelConfig
 from ..model.recognition import ObjectRecognition
 from ..model.retrieval import Percept
-from ..model.units import COLOUR, LOCATION, SHAPE, SIZE
+from ..model.units import COLOUR, SHAPE, SIZE
 
 OVERLAP = 0.8  # share of the larger cup's radius within which two cups' centres overlap
 ON_HEIGHT = 0.02  # [m] a cup this much higher than an overlapping one stands on it

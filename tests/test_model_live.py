@@ -1,12 +1,16 @@
 """Integration: the caretaker demonstrates in the simulator, the child watches through its camera,
 the model learns from the FeatureFrames alone (simulator -> camera -> model).
 
-The CI test runs one demonstration (seed 0) and checks the structure and the order of the first
-move's steps. The acceptance (the whole order, at least 19 of 20 seeds) takes a few minutes:
-``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``. Measured: see docs/model.md.
+The CI test runs one demonstration (seed 0) and checks the structure, the order of the first
+move's steps and that the caretaker's hand visibly turns when it shapes. The acceptance (the
+whole order, at least 19 of 20 seeds, through the cameras; the ground truth of the same
+demonstrations is reported alongside) takes about three minutes:
+``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``. Measured: docs/model.md.
 """
 
+import math
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,24 +18,46 @@ import pytest
 from seriate.config import load_config
 from seriate.model import PAPER_KINDS, ModelConfig, observe
 
+MIN_SHAPING = math.radians(30.0)  # [rad] least wrist turn about the forearm when shaping the hand
 
-def watch_demonstration(seed: int, n_cups: int = 3, source: str = "camera"):
-    """Run a seriation demonstration; return the child's frames and the expected steps."""
+
+def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",)):
+    """Run a seriation demonstration; return the child's frames from each source (one demonstration
+    watched by all of them), the plan, and the hand's turn about its forearm [rad] at each shaping."""
+    import pinocchio as pin
+
+    from seriate.control import primitives as prim
     from seriate.vision.record import FeatureTap
     from seriate.world.demonstration import plan_demonstration, run_demonstration
     from seriate.world.scene import build_scene
     from seriate.world.state import world_state
 
-    cfg = load_config(overrides={"world.n_cups": n_cups, "world.seed": seed, "camera.source": source,
-                                 "world.layout": "random", "demo.strategy": "seriation"})
+    cfg = load_config(overrides={"world.n_cups": n_cups, "world.seed": seed, "world.layout": "random",
+                                 "demo.strategy": "seriation"})
+    turns: list[float] = []
+    shape_hand = prim.shape_hand
+
+    def measured_shape_hand(servo, side, *args, **kwargs):
+        _, R0 = servo.palm_measured(side)
+        res = shape_hand(servo, side, *args, **kwargs)
+        _, R1 = servo.palm_measured(side)
+        turns.append(abs(float(pin.log3(R0.T @ R1)[2])))  # palm +Z: the fingers, the forearm's axis
+        return res
+
     scene = build_scene(cfg.world)
+    prim.shape_hand = measured_shape_hand
     try:
-        tap = FeatureTap(scene, cfg.camera)
+        taps = [FeatureTap(scene, replace(cfg.camera, source=s)) for s in sources]
         plan = plan_demonstration(cfg.demo.strategy, world_state(scene), cfg.demo)
-        run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=tap)
+
+        def on_step(sc):
+            for tap in taps:
+                tap(sc)
+        run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step)
     finally:
+        prim.shape_hand = shape_hand
         scene.close()
-    return tap.frames, plan
+    return {s: tap.frames for s, tap in zip(sources, taps)}, plan, turns
 
 
 def expected_steps(plan) -> tuple[list[tuple[str, frozenset]], str]:
@@ -64,8 +90,11 @@ def check(structure, plan) -> list[str]:
 
 
 def test_live_camera_demonstration_is_learnt():
-    frames, plan = watch_demonstration(seed=0)
+    streams, plan, turns = watch_demonstration(seed=0)
+    frames = streams["camera"]
     assert frames and frames[0].source == "camera"
+    # the hand shapes (turns about its forearm) before every grasp: an event there is to learn
+    assert len(turns) == len(plan.moves) and min(turns) >= MIN_SHAPING, np.degrees(turns)
     st = observe(frames, ModelConfig())
     ids = frames[0].object_ids
     seen = [o for k, o in enumerate(ids) if frames[0].visible[k]]
@@ -87,15 +116,22 @@ def test_live_camera_demonstration_is_learnt():
 
 
 @pytest.mark.skipif(int(os.environ.get("SERIATE_LIVE_SEEDS", "0")) < 1,
-                    reason="set SERIATE_LIVE_SEEDS=20 to run the 20-seed acceptance (about 4 minutes)")
+                    reason="set SERIATE_LIVE_SEEDS=20 to run the 20-seed acceptance (about 3 minutes)")
 def test_live_order_over_seeds():
+    """Each seed's demonstration is run once and watched by the cameras and the ground truth."""
     n = int(os.environ["SERIATE_LIVE_SEEDS"])
-    failures = {}
+    failures: dict[str, dict] = {"camera": {}, "ground_truth": {}}
+    small_turns = {}
     for seed in range(n):
-        frames, plan = watch_demonstration(seed)
-        problems = check(observe(frames, ModelConfig(), record=False), plan)
-        if problems:
-            failures[seed] = problems
-    hits = n - len(failures)
-    print(f"order read back matches the demonstration in {hits} of {n} seeds")
-    assert hits >= int(np.ceil(0.95 * n)), failures
+        streams, plan, turns = watch_demonstration(seed, sources=tuple(failures))
+        if min(turns) < MIN_SHAPING:
+            small_turns[seed] = np.degrees(turns)
+        for source, frames in streams.items():
+            problems = check(observe(frames, ModelConfig(), record=False), plan)
+            if problems:
+                failures[source][seed] = problems
+    for source, fails in failures.items():
+        print(f"{source}: order read back matches the demonstration in {n - len(fails)} of {n} seeds "
+              f"(failing seeds {sorted(fails)})")
+    assert not small_turns, small_turns
+    assert n - len(failures["camera"]) >= int(np.ceil(0.95 * n)), failures["camera"]

@@ -57,6 +57,15 @@ def palm_down(heading: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ PALM_DOWN
 
 
+def forearm_turned(R: np.ndarray, side: str, angle: float) -> np.ndarray:
+    """``R`` turned by ``angle`` [rad] about the palm's finger axis (+Z, the forearm's axis with
+    the wrist straight), supinating: the palm of a palm-down hand turns towards the body's midline
+    (a turn of the left hand and of the right hand mirror each other)."""
+    a = angle if side == "left" else -angle
+    c, s = math.cos(a), math.sin(a)
+    return R @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def min_jerk(s: float) -> float:
     """Minimum-jerk time scaling of the fraction ``s`` in [0, 1] of a segment's duration."""
     s = min(1.0, max(0.0, s))
@@ -235,7 +244,9 @@ def reach(servo: MotorServo, side: str, point: np.ndarray, duration: float, tole
 
 def shape_hand(servo: MotorServo, side: str, rotation: np.ndarray, duration: float, tolerance: float,
                timeout: float) -> PrimitiveResult:
-    """Turn the hand to ``rotation`` (world) where it is: the wrist rotation before a grasp."""
+    """Turn the hand to ``rotation`` (world) where it is: the wrist rotation before a grasp (the
+    demonstration approaches with the hand turned about the forearm, :func:`forearm_turned`, so
+    that shaping is a clearly visible turn)."""
     here, _ = servo.palm_reference(side)
     return move_palm(servo, side, here, rotation, duration, tolerance, timeout, "shape")
 

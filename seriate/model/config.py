@@ -81,6 +81,11 @@ class RecognitionConfig:
         0.06, lo=0.0, lo_open=True, hi=1.0, unit="m",
         doc="two cups closer than this are co-located (one in or on the other; neighbours are not)",
     )
+    part_margin: float = param(
+        0.015, lo=0.0, hi=0.5, unit="m",
+        doc="hysteresis of co-location: objects of one subnetwork part only beyond their co-location "
+            "radius plus this",
+    )
     vanish_time: float = param(
         0.25, lo=0.0, hi=5.0, unit="s",
         doc="an object unseen for less than this is still there as last seen (brief occlusions)",

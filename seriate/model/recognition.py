@@ -13,7 +13,8 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   features and position (an arm passing in front of a cup does not take it away);
 - subnetworks: a hand and the object nearest to it within ``colocation_radius`` (the cup it holds,
   not also that cup's neighbour), and cups closer than ``cup_radius`` (a cup standing in another;
-  neighbours on the table are not), form one subnetwork (transitively). A cup that disappears
+  neighbours on the table are not), form one subnetwork (transitively); objects of one
+  subnetwork part only beyond their radius plus ``part_margin`` (hysteresis). A cup that disappears
   next to a visible cup is *inside* it (nested): it stays a member of its container's subnetwork,
   moving with it, until it is seen again. An object that disappears next to something else (a cup
   under the caretaker's hand) is *hidden* there: it stays where it was last seen, a member of
@@ -106,13 +107,16 @@ class ObjectRecognition:
         self.inside = np.full(n, OUTSIDE)  # container cup of a nested cup
         self.seen_in = np.full(n, OUTSIDE)  # the cup a visible cup was last nested in
         self.hider = np.full(n, OUTSIDE)  # what an unseen object vanished next to (not a cup for a cup)
+        self.hider_had = np.zeros((n, n), bool)  # [l] the objects in l's hider's subnetwork then
         self.held_at = np.full((n, 3), np.nan)  # [m] where such an object was last seen
         self.position = np.full((n, 3), np.nan)
         self.net = np.full(n, OUTSIDE)
         self.started = False
 
-    def _hide(self, vanished: np.ndarray, visible: np.ndarray, positions: np.ndarray) -> list[int]:
-        """Where the objects that just vanished went; returns the cups that received a cup."""
+    def _hide(self, vanished: np.ndarray, visible: np.ndarray, positions: np.ndarray,
+              seen: np.ndarray) -> list[int]:
+        """Where the objects that just vanished went; returns the cups that received a cup. A cup
+        is nested only in a cup seen at this frame (not one itself kept through an occlusion)."""
         r2 = self.cfg.colocation_radius**2
         nests = []
         for l in np.flatnonzero(vanished):
@@ -131,6 +135,7 @@ class ObjectRecognition:
                     nests.append(c)
             elif cand.any():  # hidden by what is next to it (a hand over it): stays where seen
                 self.hider[l] = int(np.flatnonzero(cand)[np.argmin(d2[cand])])
+                self.hider_had[l] = (self.net == self.net[self.hider[l]]) & (self.net >= 0)
                 self.held_at[l] = p
         return nests
 
@@ -139,7 +144,7 @@ class ObjectRecognition:
         nests = []
         for l in np.flatnonzero((self.hider >= 0) & self.is_cup):
             h = self.hider[l]
-            cups = visible & self.is_cup & (net == net[h]) & (net[h] >= 0)
+            cups = visible & self.is_cup & (net == net[h]) & (net[h] >= 0) & ~self.hider_had[l]
             cups[l] = False
             if cups.any():
                 c = int(np.flatnonzero(cups)[0])
@@ -166,16 +171,21 @@ class ObjectRecognition:
     def _close(self, ok: np.ndarray, d2: np.ndarray) -> np.ndarray:
         """Co-location: cups within ``cup_radius`` of each other; a hand (any object not a cup)
         with the one object nearest to it within ``colocation_radius`` (the cup it holds, not
-        also that cup's neighbour)."""
+        also that cup's neighbour). Hysteresis: two objects of one subnetwork at the previous
+        tick are judged at their distance less ``part_margin`` (they part only beyond the radius
+        plus the margin), so a distance hovering about a radius does not meet and part them
+        from frame to frame."""
         cfg = self.cfg
         n = len(ok)
+        together = (self.net[:, None] == self.net[None, :]) & (self.net >= 0)[:, None]
+        d = np.maximum(np.sqrt(d2) - cfg.part_margin * together, 0.0)  # [m]
         cups = self.is_cup[:, None] & self.is_cup[None, :]
-        close = ok[:, None] & ok[None, :] & cups & (d2 < cfg.cup_radius**2)
+        close = ok[:, None] & ok[None, :] & cups & (d < cfg.cup_radius)
         other = ~self.is_cup & ok
         if other.any():
-            dd = np.where(ok[None, :] & ~np.eye(n, dtype=bool), d2, np.inf)[other]
+            dd = np.where(ok[None, :] & ~np.eye(n, dtype=bool), d, np.inf)[other]
             j = np.argmin(dd, axis=1)
-            near = dd[np.arange(len(j)), j] < cfg.colocation_radius**2
+            near = dd[np.arange(len(j)), j] < cfg.colocation_radius
             i = np.flatnonzero(other)[near]
             close[i, j[near]] = close[j[near], i] = True
         return close | np.eye(n, dtype=bool) & ok[:, None]
@@ -183,6 +193,7 @@ class ObjectRecognition:
     def step(self, frame: FeatureFrame) -> Recognition:
         cfg = self.cfg
         visible, V_F, positions = self._persist(frame)
+        seen = np.asarray(frame.visible, bool) & visible
         if not self.started:
             self.V_F = V_F.copy()
             self.V_ref = V_F.copy()
@@ -202,7 +213,7 @@ class ObjectRecognition:
         self.seen_in[back] = self.inside[back]
         self.inside[visible] = OUTSIDE
         self.hider[visible] = OUTSIDE
-        nests = self._hide(vanished, visible, positions) if vanished.any() else []
+        nests = self._hide(vanished, visible, positions, seen) if vanished.any() else []
         self.hider[(self.hider >= 0) & ~visible[np.maximum(self.hider, 0)]] = OUTSIDE  # hider gone
         # positions: seen; nested: the container's (transitively); hidden by a hand: where last seen
         pos = np.where(visible[:, None], positions, np.nan)

@@ -39,6 +39,11 @@ class CameraConfig:
     max_speed: float = param(
         0.5, lo=0.01, hi=10.0, unit="m/s", doc="speed (per world axis) mapped to motion unit 1; 0 speed -> 0"
     )
+    motion_tau: float = param(
+        0.1, lo=0.0, hi=2.0, unit="s",
+        doc="time constant of the first-order low-pass on each object's velocity (motion units); 0: raw "
+            "frame-to-frame differences",
+    )
     max_size: float = param(0.3, lo=0.01, hi=5.0, unit="m", doc="extent mapped to size unit 1")
     taper_gain: float = param(
         5.0, lo=0.1, hi=100.0, doc="gain on the relative top/bottom width difference (shape unit 3)"

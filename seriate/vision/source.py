@@ -53,6 +53,8 @@ class FrameSource(ABC):
         self._next_t: float | None = None
         self._prev_t: float | None = None
         self._prev_centre = np.full((len(self.object_ids), 3), np.nan)
+        self._velocity = np.zeros((len(self.object_ids), 3))  # [m/s] low-passed (motion_tau)
+        self._fresh = np.ones(len(self.object_ids), bool)  # no velocity measured since (re)appearing
 
     @abstractmethod
     def measure(self) -> Measurement:
@@ -74,14 +76,27 @@ class FrameSource(ABC):
         return self.frame(t, self.measure())
 
     def frame(self, t: float, m: Measurement) -> FeatureFrame:
-        """The frame of measurement ``m`` taken at time ``t`` [s] (motion from the last frame)."""
+        """The frame of measurement ``m`` taken at time ``t`` [s].
+
+        Motion: the velocity (from the centres of successive frames, or the measured one) through
+        a first-order low-pass of time constant ``cfg.motion_tau``, i.e. the velocity of the
+        low-passed centre (a silhouette cut differently from frame to frame does not make the
+        object jump); 0 for an object just come into view; the filter starts at the first velocity
+        measured after that (no lag on a steady movement).
+        """
         vis = m.visible
+        dt = (t - self._prev_t) if self._prev_t is not None else 0.0
+        known = vis & np.all(np.isfinite(self._prev_centre), axis=1) & (dt > 0)
         if m.velocity is not None:
-            vel = m.velocity
-        else:  # motion from successive frames; 0 for an object just come into view
-            dt = (t - self._prev_t) if self._prev_t is not None else 0.0
-            known = vis & np.all(np.isfinite(self._prev_centre), axis=1) & (dt > 0)
-            vel = np.where(known[:, None], (m.centre - self._prev_centre) / (dt if dt > 0 else 1.0), 0.0)
+            raw = m.velocity
+        else:  # motion from successive frames
+            raw = (m.centre - self._prev_centre) / (dt if dt > 0 else 1.0)
+        tau = self.cfg.motion_tau
+        alpha = 1.0 - np.exp(-dt / tau) if tau > 0 else 1.0  # [0, 1] weight of the newest velocity
+        filtered = np.where(self._fresh[:, None], raw, self._velocity + alpha * (raw - self._velocity))
+        vel = np.where(known[:, None], filtered, 0.0)
+        self._velocity = vel
+        self._fresh = ~known
         self._prev_t = t
         self._prev_centre = np.where(vis[:, None], m.centre, np.nan)
         return assemble(self, t, m, vel)

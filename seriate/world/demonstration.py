@@ -29,6 +29,9 @@ from .posture import rest_palm
 from .state import INSIDE, WorldState, world_state
 
 ACTOR = "caretaker"
+#: [rad] the hand approaches a cup turned this much about its forearm from the grasp orientation;
+#: shaping the hand turns it back (a clearly visible wrist rotation before every grasp, 6.1)
+SHAPE_ANGLE = math.radians(45.0)
 
 
 @dataclass(frozen=True)
@@ -227,9 +230,11 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None) ->
     grasp_pt = pos + np.array([0.0, 0.0, target.spec.height + demo.grasp_height])
     above = grasp_pt + np.array([0.0, 0.0, demo.approach_height])
     heading = servo.heading(side, pos)
-    ok = run(prim.reach(servo, side, above, demo.move_duration, tol, tmo))
-    if ok:  # shaping the hand: the wrist turns the fingers along the approach (best effort)
-        run(prim.shape_hand(servo, side, prim.palm_down(heading), demo.hand_duration, tol, tmo))
+    grasp_rot = prim.palm_down(heading)  # palm down, fingers along the approach
+    ok = run(prim.reach(servo, side, above, demo.move_duration, tol, tmo,
+                        rotation=prim.forearm_turned(grasp_rot, side, SHAPE_ANGLE)))
+    if ok:  # shaping the hand: the wrist turns SHAPE_ANGLE about the forearm to the grasp orientation
+        run(prim.shape_hand(servo, side, grasp_rot, demo.hand_duration, tol, tmo))
     ok = (ok and run(prim.reach(servo, side, grasp_pt, demo.hand_duration, tol, tmo))
           and run(prim.grasp(servo, side, target, grasp_pt, demo.grasp_tolerance)))
     if not ok:

@@ -58,7 +58,7 @@ class EpisodeResult:
     rescramble: bool
     demo_ok: bool
     learned: object  # imitation.learning.Learned
-    commands: list = field(default_factory=list)  # (Command, ok, primitives)
+    commands: list = field(default_factory=list)  # [Command, ok, primitives]; a carry's ok: a cup was combined
     acts: list = field(default_factory=list)  # analysis.CombiningAct with criteria
     counts: EpisodeCounts = field(default_factory=EpisodeCounts)
     complete: bool = False
@@ -266,13 +266,17 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 hand_xy = executor.hands()[cmd.hand][:2]
             ok, prims = executor.execute(cmd, perception, memory)
             state["busy"] = False
-            res.commands.append((cmd, ok, prims))
+            entry = [cmd, ok, prims]
+            res.commands.append(entry)
             if cmd.action == "carry":
                 after = world_state(scene)
                 act = classify_act(before, after) if before is not None else None
                 if act is not None:
                     res.acts.append(with_criteria(act, before, cmd.hand, hand_xy, CHILD_LEFT_SIGN))
                 res.states.append(after)
+                # reported by its outcome: the unit combined with another cup (a segment that timed
+                # out a few mm short still put the cup there)
+                entry[1] = act is not None
             if not ok and cmd.action != "carry":  # a carry is judged by what the child sees next
                 retrieval.failed()
         res.final = world_state(scene)

@@ -19,7 +19,8 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   moving with it, until it is seen again. An object that disappears next to something else (a cup
   under the caretaker's hand) is *hidden* there: it stays where it was last seen, a member of
   that object's subnetwork while that object is next to it; a hidden cup whose hider comes to
-  touch a visible cup (lowered into it) is then inside that cup. Appearing and vanishing are not
+  touch a visible cup (lowered into it), one it was not with when the cup vanished, is then
+  inside that cup. Appearing and vanishing are not
   feature events (the features of an unseen object are unknown); a subnetwork's structural events
   are contact (objects join), separation (objects part) and disappearance (a cup nested into one
   of its cups).
@@ -113,10 +114,8 @@ class ObjectRecognition:
         self.net = np.full(n, OUTSIDE)
         self.started = False
 
-    def _hide(self, vanished: np.ndarray, visible: np.ndarray, positions: np.ndarray,
-              seen: np.ndarray) -> list[int]:
-        """Where the objects that just vanished went; returns the cups that received a cup. A cup
-        is nested only in a cup seen at this frame (not one itself kept through an occlusion)."""
+    def _hide(self, vanished: np.ndarray, visible: np.ndarray, positions: np.ndarray) -> list[int]:
+        """Where the objects that just vanished went; returns the cups that received a cup."""
         r2 = self.cfg.colocation_radius**2
         nests = []
         for l in np.flatnonzero(vanished):
@@ -140,7 +139,9 @@ class ObjectRecognition:
         return nests
 
     def _lowered(self, visible: np.ndarray, net: np.ndarray) -> list[int]:
-        """A hidden cup whose hider (the hand over it) is now with a visible cup is in that cup."""
+        """A hidden cup whose hider (the hand over it) has come to a visible cup is in that cup; not
+        a cup the hider was already with when the cup vanished (the arm of a hand holding one cup
+        hid its neighbour: that neighbour did not go into the held cup)."""
         nests = []
         for l in np.flatnonzero((self.hider >= 0) & self.is_cup):
             h = self.hider[l]
@@ -193,7 +194,6 @@ class ObjectRecognition:
     def step(self, frame: FeatureFrame) -> Recognition:
         cfg = self.cfg
         visible, V_F, positions = self._persist(frame)
-        seen = np.asarray(frame.visible, bool) & visible
         if not self.started:
             self.V_F = V_F.copy()
             self.V_ref = V_F.copy()
@@ -213,7 +213,7 @@ class ObjectRecognition:
         self.seen_in[back] = self.inside[back]
         self.inside[visible] = OUTSIDE
         self.hider[visible] = OUTSIDE
-        nests = self._hide(vanished, visible, positions, seen) if vanished.any() else []
+        nests = self._hide(vanished, visible, positions) if vanished.any() else []
         self.hider[(self.hider >= 0) & ~visible[np.maximum(self.hider, 0)]] = OUTSIDE  # hider gone
         # positions: seen; nested: the container's (transitively); hidden by a hand: where last seen
         pos = np.where(visible[:, None], positions, np.nan)

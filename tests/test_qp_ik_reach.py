@@ -63,12 +63,14 @@ def run_targets(name: str, n: int, pose: bool, seed: int):
     v_urdf = np.array(robot.model.velocityLimit)[ctl._iv]
     q0 = home(robot, ctl)
     rng = np.random.default_rng(seed)
-    outcomes, worst = [], 0.0
+    outcomes, worst, plans = [], 0.0, []
     for _ in range(n):
         q_goal = q0.copy()
         q_goal[iq] = rng.uniform(q_min, q_max)
         p, R = robot.frame_pose(q_goal, hand)
         targets = Targets(hand_position=p, hand_rotation=R if pose else None)
+        plan = ctl.plan(q0, targets, DT, MAX_STEPS)  # global IK: the branch to head for, no motion
+        plans.append(plan)
         mon = ConvergenceMonitor.from_config(ctl.cfg, MAX_STEPS)
         q, out = q0, None
         while out is None:
@@ -80,7 +82,7 @@ def run_targets(name: str, n: int, pose: bool, seed: int):
             out = mon.update(r)
         p_end, _ = robot.frame_pose(out.q, hand)
         outcomes.append((out, float(np.linalg.norm(p_end - p)), q_min, q_max))
-    return outcomes, worst
+    return outcomes, worst, plans
 
 
 def check(outcomes, worst, min_done):
@@ -102,7 +104,7 @@ POSITION_ROBOTS = [
 
 @pytest.mark.parametrize("name,min_done", POSITION_ROBOTS)
 def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, min_done):
-    outcomes, worst = run_targets(name, N_TARGETS, pose=False, seed=1)
+    outcomes, worst, plans = run_targets(name, N_TARGETS, pose=False, seed=1)
     check(outcomes, worst, min_done)
     failed = [o for o, _, _, _ in outcomes if o.status is not Status.DONE]
     for out, _, q_min, q_max in outcomes:
@@ -116,7 +118,7 @@ def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, min_d
 # 300 pose targets each; measured 254, 293, 297 (a 6-D pose has more joint-limit minima)
 @pytest.mark.parametrize("name,min_done", [("panda", 250), ("caretaker", 290), ("icub_arm", 294)])
 def test_random_pose_targets_position_and_orientation(name, min_done):
-    outcomes, worst = run_targets(name, 300, pose=True, seed=2)
+    outcomes, worst, plans = run_targets(name, 300, pose=True, seed=2)
     check(outcomes, worst, min_done)
     for out, _, _, _ in outcomes:
         if out.status is Status.DONE:

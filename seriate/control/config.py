@@ -51,6 +51,24 @@ class ControlConfig:
     position_tolerance: float = param(1e-3, lo=0.0, lo_open=True, unit="m", doc="hand position counted as reached")
     rotation_tolerance: float = param(1e-2, lo=0.0, lo_open=True, unit="rad", doc="hand rotation counted as reached")
     gaze_tolerance: float = param(1e-2, lo=0.0, lo_open=True, unit="rad", doc="gaze counted as on the point")
+    global_ik: bool = param(
+        True, doc="solve_to first plans: simulates the reach and, if it would miss, picks another branch (global_ik.py)"
+    )
+    reference_cost: float = param(
+        0.3, lo=0.0, lo_open=True, hi=10.0, unit="1/rad",
+        doc="cost of the posture reference a planned reach heads for (replaces posture_cost then)",
+    )
+    branch_iterations: int = param(100, lo=1, hi=10000, doc="descent iterations per seed of the branch search")
+    branch_trust_step: float = param(
+        0.5, lo=0.0, lo_open=True, hi=10.0, unit="rad", doc="largest joint step of the branch search's other descents"
+    )
+    branch_random_seeds: int = param(256, lo=0, hi=100000, doc="seeded random start configurations of the branch search")
+    branch_enough: int = param(6, lo=1, hi=1000, doc="the branch search stops once it has found this many distinct solutions")
+    branch_distinct: float = param(
+        0.05, lo=0.0, hi=10.0, unit="rad", doc="branch search solutions closer than this in every joint count as one"
+    )
+    branch_candidates: int = param(3, lo=1, hi=100, doc="solutions of the branch search a plan simulates at most")
+    branch_seed: int = param(0, lo=0, hi=2**31 - 1, doc="seed of the branch search's random starts")
     max_steps: int = param(200, lo=1, hi=1000000, doc="steps before solve_to reports a time-out")
     stall_steps: int = param(30, lo=2, hi=10000, doc="window over which solve_to looks for progress")
     stall_progress: float = param(

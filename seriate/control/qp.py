@@ -19,6 +19,8 @@ is ever exceeded.
 from __future__ import annotations
 
 import math
+import time
+from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
@@ -29,7 +31,8 @@ from ..errors import ControlError
 from .base import KinematicSolver, StepResult, Targets
 from .box_qp import ActiveSetSolver
 from .config import ControlConfig
-from .convergence import ConvergenceMonitor, Outcome
+from .convergence import ConvergenceMonitor, Outcome, Status
+from .global_ik import BranchPlan, BranchSearch, branch_solutions
 from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
@@ -139,6 +142,16 @@ class QPController(KinematicSolver):
         self._cache: tuple = ()
         self._kappa = 1.0  # adaptive factor of the LM damping
         self._E_after = 0.0  # sum of cost^2 |e|^2 after the last step
+        self._ref: np.ndarray | None = None  # (n,) [rad] posture reference of a planned reach
+        self._ref_key: tuple | None = None  # targets the reference was planned for
+        self._w2_ref = cfg.reference_cost ** 2
+        self._search = BranchSearch(
+            cfg.branch_iterations, cfg.branch_trust_step, cfg.branch_random_seeds, cfg.branch_enough, cfg.branch_seed,
+            cfg.branch_distinct, cfg.position_tolerance, cfg.rotation_tolerance,
+            cfg.orientation_cost / cfg.position_cost, cfg.damping,
+        )
+        self._scratch = model.createData()  # kinematics of the branch search (no motion)
+        self._twin: QPController | None = None  # scratch controller of plan's simulated reaches
 
     # -- kinematics ------------------------------------------------------------------------
     def _kinematics(self, q: np.ndarray) -> tuple:
@@ -234,6 +247,8 @@ class QPController(KinematicSolver):
         if key is None or key != self._targets_key:  # new target values (or not arrays)
             self._check_targets(targets)
             self._targets_key = key
+            if key is None or key != self._ref_key:  # the reference belongs to other targets
+                self._ref = self._ref_key = None
             self._kappa = 1.0  # new targets: plain LM damping again
             self._e_ready = None
         if dt != self._dt:
@@ -251,8 +266,13 @@ class QPController(KinematicSolver):
 
         # objective 1/2 dq^T H dq + c^T dq: the tasks (cost-weighted), posture and LM damping
         w2, gain, lm, H, c = self._w2, cfg.task_gain, cfg.lm_damping, self._H, self._c
-        np.subtract(self.q_posture, qc, out=c)  # posture_task(qc, q_posture), scaled
-        c *= self._k_posture
+        ref = self._ref
+        if ref is None:
+            np.subtract(self.q_posture, qc, out=c)  # posture_task(qc, q_posture), scaled
+            c *= self._k_posture
+        else:  # a planned reach: the posture task pulls towards the chosen branch's solution
+            np.subtract(ref, qc, out=c)
+            c *= -self._w2_ref * gain
         E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
         first = True
         kin = self._kinematics(q)
@@ -276,7 +296,7 @@ class QPController(KinematicSolver):
         if first:
             H.fill(0.0)
         mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt
-        self._H_diag += w2["posture"] + mu
+        self._H_diag += (w2["posture"] if ref is None else self._w2_ref) + mu
 
         lb, ub = self._lb, self._ub
         x = self._active_set.solve(H, c, lb, ub) if self._active_set is not None else None
@@ -300,6 +320,10 @@ class QPController(KinematicSolver):
         q_next[self._sq] += dq
         pe, re, ge = self._errors(q_next, targets)
         E1 = self._E_after
+        if ref is not None:  # the overshoot test sees the posture reference's share too
+            d0, d1 = ref - qc, ref - q_next[self._sq]
+            E0 += self._w2_ref * float(d0 @ d0)
+            E1 += self._w2_ref * float(d1 @ d1)
         # adaptive LM: a step that raised the error overshot (near a singularity or a local
         # minimum on a limit, where |e|^2 damps too little): damp more until the error falls
         self._kappa = min(self._kappa * 4.0, _KAPPA_MAX) if E1 > E0 else max(self._kappa * 0.5, 1.0)
@@ -347,6 +371,75 @@ class QPController(KinematicSolver):
         e0, e1, e2, e3, e4, e5 = e.tolist()
         return (e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4 + e5 * e5) * self._inv_gain2
 
+    # -- a planned reach -----------------------------------------------------------------------
+    def plan(self, q: np.ndarray, targets: Targets, dt: float | None = None,
+             max_steps: int | None = None) -> BranchPlan | None:
+        """Choose the branch a reach from ``q`` to ``targets`` heads for (no motion).
+
+        Simulates the reach (steps of ``dt`` [s], at most ``max_steps``, from the config when
+        None) on a scratch twin of this controller. When it gets there, nothing changes. Else
+        the configurations that reach the hand target within the limits (global_ik.py) are
+        simulated, nearest first, with the posture reference at each, up to
+        ``branch_candidates``: the first that gets there, else the one that ends nearest (none
+        if the plain reach ends nearer), becomes the posture reference of the steps towards
+        these ``targets``; new targets clear it. None (no plan) without a hand target, with a
+        gaze target, or from outside the limits. Deterministic; its cost is per target.
+        """
+        t_start = time.perf_counter()
+        q = self._check_q(q)
+        self._check_targets(targets)
+        self._ref = self._ref_key = None
+        self._targets_key = None  # the real steps start as the simulated ones (plain LM damping)
+        hp, hr = targets.hand_position, targets.hand_rotation
+        key = _targets_key(hp, hr, targets.gaze_point)
+        cfg = self.cfg
+        if (hp is None or targets.gaze_point is not None or key is None
+                or len(outside(q[self._iq], self.q_min, self.q_max, cfg.limit_tolerance))):
+            return None
+        dt = cfg.dt if dt is None else dt
+        steps = cfg.max_steps if max_steps is None else max_steps
+        direct = self._simulate(q, targets, key, None, dt, steps)
+        if direct.status is Status.DONE:
+            return BranchPlan(None, True, 0, 1, direct.remaining, time.perf_counter() - t_start)
+        candidates = branch_solutions(
+            self._model, self._scratch, q, self._iq, self._hand_id, np.asarray(hp, float),
+            None if hr is None else np.asarray(hr, float), self._q_lim, self.v_max, self._search,
+        )
+        best, best_remaining, sims = None, direct.remaining, 1
+        for q_ref in candidates[: cfg.branch_candidates]:
+            out = self._simulate(q, targets, key, q_ref, dt, steps)
+            sims += 1
+            if out.status is Status.DONE or out.remaining < best_remaining:
+                best, best_remaining = q_ref, out.remaining
+            if out.status is Status.DONE:
+                break
+        if best is not None:
+            self._ref, self._ref_key = best, key
+        return BranchPlan(best, False, len(candidates), sims, best_remaining, time.perf_counter() - t_start)
+
+    def _simulate(self, q, targets, key, q_ref, dt, steps) -> Outcome:
+        """A reach on the scratch twin (same robot, tasks and config), with posture reference q_ref."""
+        twin = self._twin
+        if twin is None:
+            twin = self._twin = QPController(
+                self.robot, self.controlled_joints, self.hand_frame, (), replace(self.cfg, global_ik=False)
+            )
+        twin._ref, twin._ref_key = q_ref, key
+        twin._targets_key = None  # fresh: validated again, plain LM damping
+        twin.q_posture = self.q_posture
+        mon = ConvergenceMonitor.from_config(self.cfg, steps)
+        while True:
+            r = twin.step(q, targets, dt)
+            q = r.q
+            out = mon.update(r)
+            if out is not None:
+                return out
+
+    @property
+    def posture_reference(self) -> np.ndarray | None:
+        """(n,) [rad] the posture reference :meth:`plan` set for the current targets (or None)."""
+        return self._ref
+
     # -- a whole motion ------------------------------------------------------------------------
     def solve_to(
         self,
@@ -356,10 +449,15 @@ class QPController(KinematicSolver):
         max_steps: int | None = None,
         monitor: ConvergenceMonitor | None = None,
     ) -> Outcome:
-        """Step from ``q0`` until done, unreachable or timed out (tolerances from the config)."""
+        """Step from ``q0`` until done, unreachable or timed out (tolerances from the config).
+
+        With ``control.global_ik`` on, :meth:`plan` first chooses the branch to head for.
+        """
         dt = self.cfg.dt if dt is None else dt
         mon = monitor if monitor is not None else ConvergenceMonitor.from_config(self.cfg, max_steps)
         q = np.asarray(q0, dtype=float)
+        if self.cfg.global_ik:
+            self.plan(q, targets)
         while True:
             r = self.step(q, targets, dt)
             q = r.q

@@ -1,0 +1,127 @@
+"""Global inverse kinematics in configuration space: which branch a reach should head for.
+
+A differential IK follows the gradient from where the arm is; a target that needs the arm on
+another branch (beyond a joint limit from here: a reach over the shoulder, an elbow flipped)
+ends in a local minimum against that limit. :func:`branch_solutions` is the cheap search, with
+no motion, that the controller's ``plan`` (qp.py) runs before a reach when its own descent,
+simulated, would not get there: projected Levenberg-Marquardt descents on a scratch
+configuration (steps of at most ``trust_step`` [rad] per joint, clipped into the joint box) from
+the current configuration, the middle of the box, the current configuration with each joint
+mirrored about mid-range, and ``random_seeds`` seeded random configurations, until ``enough``
+distinct solutions are found (a descent also stops when its error stalls). The solutions come
+nearest first in time at the velocity limits, ``max_i |q_i - q0_i| / v_max_i``.
+The joint box is convex, so the straight joint-space path to each stays inside the limits.
+Deterministic: the random starts come from a fixed seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_STALL_ITERATIONS = 10  # a descent stops when its |e|^2 fell by less than _STALL_PROGRESS
+_STALL_PROGRESS = 0.01  # (a fraction) over this many iterations
+
+
+@dataclass(frozen=True)
+class BranchSearch:
+    """Parameters of the search (from ControlConfig, see config.py)."""
+
+    iterations: int  # descent iterations per seed
+    trust_step: float  # [rad] largest joint step of a descent iteration
+    random_seeds: int
+    enough: int  # the search stops once it has found this many distinct solutions
+    seed: int
+    distinct: float  # [rad] solutions closer than this in every joint count as one
+    position_tolerance: float  # [m]
+    rotation_tolerance: float  # [rad]
+    orientation_cost: float  # [1/rad] per [1/m] of position
+    damping: float  # constant LM damping
+
+
+@dataclass
+class BranchPlan:
+    """What ``QPController.plan`` chose; ``q_ref`` None: head for no reference (see ``direct``)."""
+
+    q_ref: np.ndarray | None  # (n,) [rad] controlled joints of the chosen solution
+    direct: bool  # the simulated descent from the current configuration reaches the target
+    solutions: int  # distinct solutions the search found (0 when direct: no search)
+    simulations: int  # simulated reaches run (the direct one, then one per candidate tried)
+    remaining: float  # [m] hand distance at the end of the chosen simulated reach
+    seconds: float  # [s] wall time of the plan
+
+
+def descend(model, data, q_full, iq, fid, hp, hr, q_lim, max_step, p: BranchSearch):
+    """Projected LM descent of the controlled joints ``iq`` of ``q_full``; (q_full, reached)."""
+    q = q_full.copy()
+    lo, hi = q_lim
+    w = np.repeat([1.0, p.orientation_cost], 3) if hr is not None else None
+    e2_before = np.inf  # |e|^2 _STALL_ITERATIONS iterations ago
+    for k in range(p.iterations):
+        J = pin.computeFrameJacobian(model, data, q, fid, _LWA)[:, iq]
+        M = data.oMf[fid]
+        e_p = hp - M.translation
+        if hr is None:
+            ok = e_p @ e_p <= (0.5 * p.position_tolerance) ** 2
+            e, J = e_p, J[:3]
+        else:
+            e_r = pin.log3(hr @ M.rotation.T)
+            ok = (e_p @ e_p <= (0.5 * p.position_tolerance) ** 2
+                  and e_r @ e_r <= (0.5 * p.rotation_tolerance) ** 2)
+            e, J = np.concatenate([e_p, e_r]) * w, J * w[:, None]
+        if ok:
+            return q, True
+        e2 = float(e @ e)
+        if k % _STALL_ITERATIONS == 0:
+            if e2 > (1.0 - _STALL_PROGRESS) * e2_before:  # stuck (against a limit, or a minimum)
+                break
+            e2_before = e2
+        mu = e2 + p.damping  # Levenberg-Marquardt (as the controller's lm_damping 1)
+        dq = np.linalg.solve(J.T @ J + mu * np.eye(J.shape[1]), J.T @ e)
+        s = float(np.max(np.abs(dq)))
+        if s > max_step:
+            dq *= max_step / s
+        qc = np.clip(q[iq] + dq, lo, hi)
+        if np.array_equal(qc, q[iq]):
+            break
+        q[iq] = qc
+    pin.framesForwardKinematics(model, data, q)
+    M = data.oMf[fid]
+    e_p = hp - M.translation
+    ok = e_p @ e_p <= p.position_tolerance ** 2
+    if ok and hr is not None:
+        e_r = pin.log3(hr @ M.rotation.T)
+        ok = e_r @ e_r <= p.rotation_tolerance ** 2
+    return q, bool(ok)
+
+
+def branch_solutions(model, data, q0, iq, fid, hp, hr, q_lim, v_max, p: BranchSearch) -> list[np.ndarray]:
+    """Configurations (n,) [rad] of the controlled joints that put the hand on ``hp`` [m] (and
+    ``hr``) within the limits ``q_lim`` (2, n), found by descents from the seeds (module
+    docstring), nearest first in time at the velocity limits ``v_max`` [rad/s] from ``q0`` (nq,)."""
+    lo, hi = q_lim
+    qc0 = q0[iq]
+    seeds = [qc0, 0.5 * (lo + hi)]
+    for i in range(len(qc0)):
+        s = qc0.copy()
+        s[i] = lo[i] + hi[i] - s[i]  # joint i mirrored about mid-range
+        seeds.append(s)
+    rng = np.random.default_rng(p.seed)
+    seeds.extend(rng.uniform(lo, hi, size=(p.random_seeds, len(qc0))))
+    found: list[tuple[float, np.ndarray]] = []
+    q = q0.copy()
+    for s in seeds:
+        q[iq] = s
+        sol, ok = descend(model, data, q, iq, fid, hp, hr, q_lim, p.trust_step, p)
+        if ok:
+            qs = sol[iq].copy()
+            t = float(np.max(np.abs(qs - qc0) / v_max))  # [s] at the velocity limits
+            if all(np.max(np.abs(qs - other)) > p.distinct for _, other in found):
+                found.append((t, qs))
+                if len(found) >= p.enough:
+                    break
+    found.sort(key=lambda f: f[0])
+    return [qs for _, qs in found]

@@ -5,7 +5,8 @@ vanished into another) and "contact" (the carried cup met the recipient; the onl
 step in which the nested cup stayed in view). For each, in order of construction, the sub-goals that
 precede it are read from the structure: the CAs of the same step (made after the previous
 target state) for shaping the hand, grasping and carrying. The grasp CA's cups are the moved
-unit (when no grasp event was learned, the last CA of that step in which the hand was with part
+unit (a grasp whose cups can go into another of the target state's cups first; when no grasp
+event was learned, the last CA of that step in which the hand was with part
 of the target state's cups). The recipient is the cup the unit went into (the smallest larger
 cup of the target state; a cup that only stood next to it is co-located but not combined) with
 the cups combined with it before. A target state seen again with the same unit is one goal. A :class:`Goal` keeps the CA indices of
@@ -132,7 +133,12 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
             grasps = [max(grasps, key=lambda j: (t[j], j))] if grasps else []
         if not grasps:
             continue
-        g = max(grasps, key=lambda j: (Wn[j, i], t[j]))
+
+        def fits(j: int) -> bool:  # a smaller cup goes into a larger one: the grasped unit's outer
+            u = _cups(structure, j, cup_ids)  # cup is smaller than some cup it joins
+            top_size = max(sizes.get(c, 0.0) for c in u)
+            return any(sizes.get(c, 0.0) > top_size for c in cups - u)
+        g = max(grasps, key=lambda j: (fits(j), Wn[j, i], t[j]))
         unit = _cups(structure, g, cup_ids)
         if unit == prev_unit:  # the same step seen again
             continue

@@ -122,3 +122,7 @@ def test_cli_bad_input_exit_code(capsys):
     assert "at least 1" in capsys.readouterr().err
     assert main(["experiment", "--models", "nope"]) == 2
     assert "unknown retrieval model" in capsys.readouterr().err
+    assert main(["experiment", "--seed-base", "-3"]) == 2
+    assert "seeds must lie" in capsys.readouterr().err
+    assert main(["experiment", "--stream", "/nonexistent/watched.npz", "-K", "1"]) == 2
+    assert "does not exist" in capsys.readouterr().err

@@ -212,6 +212,8 @@ def run(args) -> int:
 
     models = parse_models(args.models)
     k = check_k(args.episodes)
+    if args.seed_base < 0 or args.seed_base + k - 1 > 2**31 - 1:
+        raise ConfigError(f"--seed-base {args.seed_base}: seeds must lie in 0 .. 2**31 - 1")
     from ..episode import run_episode, write_outputs
 
     if args.stream is not None:

@@ -5,15 +5,12 @@ run starts from the home posture (middle of every controlled joint's range), ste
 must reach 1 mm within 200 steps, and no step may leave the joint position or velocity limits
 of the URDF by more than 1e-6 rad. The caretaker, the child and the panda reach all 1000.
 
-A differential IK is a local method: on the 5-DOF arms (and once on the iCub) a target ends in a
-local minimum where a joint sits on its limit (so_arm: 22 of its 27 misses have the shoulder pan
-on its limit, the target lies beyond the pan range and needs the arm to reach over backwards).
-Those must be reported as not done (unreachable or timed out) with the true remaining distance,
-never as done. Their figures are asserted as measured (minus 2 targets of slack for floating-point
-differences between machines). An escape after the stall cannot save most of them within 200
-steps: the descent stalls at step ~100, and the configuration the target was sampled from lies a
-median ~100 steps of joint travel (at the velocity limits) away; even an oracle that knew it would
-save 4 of so_arm's 27 and 14 of Robota's 24 (docs/control.md).
+Each reach is planned first (QPController.plan, pure computation, no motion): the reach is
+simulated on a scratch twin of the controller; when it would miss (a local minimum against a
+joint limit: so_arm 27, Robota 24, iCub 1 of 1000 position targets; panda 46, caretaker 7, iCub 3
+of 300 pose targets), a seeded multi-start global IK picks the nearest configuration in time at
+the velocity limits that reaches the target, and the steps get a posture reference at it. Every
+target is then reached, and the direct ones step exactly as without a plan.
 """
 
 from __future__ import annotations
@@ -95,31 +92,39 @@ def check(outcomes, worst, min_done):
     assert len(done) >= min_done, f"reached {len(done)} of {len(outcomes)}"
 
 
-# (robot, targets of the 1000 that must be reached; measured: 1000, 1000, 976, 1000, 973, 999)
+# (robot, targets of the 1000 the plain descent reaches: the others need the planned branch)
 POSITION_ROBOTS = [
-    ("caretaker", 1000), ("child", 1000), ("robota", 974),
-    ("panda", 1000), ("so_arm", 971), ("icub_arm", 998),
+    ("caretaker", 1000), ("child", 1000), ("robota", 976),
+    ("panda", 1000), ("so_arm", 973), ("icub_arm", 999),
 ]
 
 
-@pytest.mark.parametrize("name,min_done", POSITION_ROBOTS)
-def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, min_done):
+def check_plans(plans, outcomes, n_direct):
+    """Plans say direct when the plain descent gets there (as measured, 2 targets of slack for
+    floating-point differences between machines); the others head for a reference inside the
+    limits, the first of the search's solutions whose simulated reach got there."""
+    direct = sum(p.direct for p in plans)
+    assert abs(direct - n_direct) <= 2, direct
+    for plan, (_, _, q_min, q_max) in zip(plans, outcomes):
+        assert plan.direct == (plan.q_ref is None)
+        if plan.q_ref is not None:
+            assert np.all(plan.q_ref >= q_min) and np.all(plan.q_ref <= q_max)
+            assert plan.simulations >= 2 and plan.solutions >= 1
+
+
+@pytest.mark.parametrize("name,n_direct", POSITION_ROBOTS)
+def test_random_position_targets_are_reached_within_1mm_in_200_steps(name, n_direct):
     outcomes, worst, plans = run_targets(name, N_TARGETS, pose=False, seed=1)
-    check(outcomes, worst, min_done)
-    failed = [o for o, _, _, _ in outcomes if o.status is not Status.DONE]
-    for out, _, q_min, q_max in outcomes:
-        if out.status is not Status.DONE:  # a local minimum against a joint limit
-            robot, _, joints = robot_under_test(name)
-            qc = out.q[[robot.model.joints[robot.model.getJointId(j)].idx_q for j in joints]]
-            assert np.any((qc - q_min < 1e-2) | (q_max - qc < 1e-2)), out
-    assert len(failed) <= N_TARGETS - min_done
+    check(outcomes, worst, N_TARGETS)
+    check_plans(plans, outcomes, n_direct)
 
 
-# 300 pose targets each; measured 254, 293, 297 (a 6-D pose has more joint-limit minima)
-@pytest.mark.parametrize("name,min_done", [("panda", 250), ("caretaker", 290), ("icub_arm", 294)])
-def test_random_pose_targets_position_and_orientation(name, min_done):
+# 300 pose targets each; the plain descent reaches 254, 293, 297 (a 6-D pose has more
+# joint-limit minima)
+@pytest.mark.parametrize("name,n_direct", [("panda", 254), ("caretaker", 293), ("icub_arm", 297)])
+def test_random_pose_targets_position_and_orientation(name, n_direct):
     outcomes, worst, plans = run_targets(name, 300, pose=True, seed=2)
-    check(outcomes, worst, min_done)
+    check(outcomes, worst, 300)
+    check_plans(plans, outcomes, n_direct)
     for out, _, _, _ in outcomes:
-        if out.status is Status.DONE:
-            assert out.rotation_error <= 1e-2
+        assert out.rotation_error <= 1e-2

@@ -1,6 +1,8 @@
 """Acceptance: an unreachable target. The hand settles at the closest reachable point (checked
 against a brute-force search), the joints stop (mean speed over the last 100 of 1000 steps below
-1e-3 rad/s), and the status says unreachable with the remaining distance."""
+1e-3 rad/s), and the status says unreachable with the remaining distance. The reach is planned
+first (QPController.plan): its global IK finds no configuration within the limits that reaches
+the target, so the steps are those of the plain controller."""
 
 from __future__ import annotations
 
@@ -53,6 +55,8 @@ def test_unreachable_target_settles_at_the_closest_point(name, target):
     q0 = home(robot, ctl)
     target = np.asarray(target, dtype=float)
     targets = Targets(hand_position=target)
+    plan = ctl.plan(q0, targets, DT, 1000)  # the global IK finds no configuration that reaches it
+    assert not plan.direct and plan.solutions == 0 and plan.q_ref is None and ctl.posture_reference is None
     mon = ConvergenceMonitor.from_config(ctl.cfg, max_steps=1000)
     q, first, speeds = q0, None, []
     for _ in range(1000):

@@ -55,7 +55,7 @@ class ControlConfig:
         True, doc="solve_to first plans: simulates the reach and, if it would miss, picks another branch (global_ik.py)"
     )
     reference_cost: float = param(
-        0.3, lo=0.0, lo_open=True, hi=10.0, unit="1/rad",
+        1.0, lo=0.0, lo_open=True, hi=10.0, unit="1/rad",
         doc="cost of the posture reference a planned reach heads for (replaces posture_cost then)",
     )
     branch_iterations: int = param(100, lo=1, hi=10000, doc="descent iterations per seed of the branch search")

@@ -14,6 +14,10 @@ checked against the KKT conditions); when that does not settle in ``active_set_i
 the QP solver: a persistent OSQP workspace by default (set up once, updated and warm-started),
 or "daqp" / "proxqp" through qpsolvers. The step returned is clipped into the box, so no limit
 is ever exceeded.
+
+Before a reach, :meth:`QPController.plan` (no motion) simulates it on a scratch twin; when it
+would miss, a global IK search (global_ik.py) picks the configuration to head for, and the
+posture task pulls towards it instead of mid-range (``reference_cost``) until the targets change.
 """
 
 from __future__ import annotations

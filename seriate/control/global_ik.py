@@ -24,6 +24,7 @@ import pinocchio as pin
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _STALL_ITERATIONS = 10  # a descent stops when its |e|^2 fell by less than _STALL_PROGRESS
 _STALL_PROGRESS = 0.01  # (a fraction) over this many iterations
+_TURN = 2.0 * np.pi  # [rad] seeds of a joint with a wider (or no) range stay this close to q0
 
 
 @dataclass(frozen=True)
@@ -102,8 +103,9 @@ def branch_solutions(model, data, q0, iq, fid, hp, hr, q_lim, v_max, p: BranchSe
     """Configurations (n,) [rad] of the controlled joints that put the hand on ``hp`` [m] (and
     ``hr``) within the limits ``q_lim`` (2, n), found by descents from the seeds (module
     docstring), nearest first in time at the velocity limits ``v_max`` [rad/s] from ``q0`` (nq,)."""
-    lo, hi = q_lim
     qc0 = q0[iq]
+    # the box the seeds are drawn from: the limits, at most a turn either side of q0
+    lo, hi = np.maximum(q_lim[0], qc0 - _TURN), np.minimum(q_lim[1], qc0 + _TURN)
     seeds = [qc0, 0.5 * (lo + hi)]
     for i in range(len(qc0)):
         s = qc0.copy()

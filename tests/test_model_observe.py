@@ -45,13 +45,13 @@ def test_events_are_learnt_where_and_when_they_happened(seed0):
     assert st.members[i, demo.object_ids.index("cup0")] and st.members[i, demo.object_ids.index("cup1")]
 
 
-def test_order_read_back_from_precedence_weights_in_19_of_20_seeds():
+def test_order_read_back_from_precedence_weights_in_20_of_20_seeds():
     hits = 0
     for seed in range(20):
         demo = ScriptedDemonstration(3, seed=seed)
         st = observe(demo, ModelConfig(), record=False)
         hits += st.demonstrated_order() == demo.expected_order()
-    assert hits >= 19
+    assert hits == 20
 
 
 def test_precedence_is_read_from_weights_not_construction(seed0):

@@ -87,7 +87,7 @@ class RecognitionConfig:
             "radius plus this",
     )
     vanish_time: float = param(
-        0.25, lo=0.0, hi=5.0, unit="s",
+        0.4, lo=0.0, hi=5.0, unit="s",
         doc="an object unseen for less than this is still there as last seen (brief occlusions)",
     )
     focus_radius: float = param(

@@ -60,10 +60,14 @@ class ControlConfig:
     )
     branch_iterations: int = param(100, lo=1, hi=10000, doc="descent iterations per seed of the branch search")
     branch_trust_step: float = param(
-        0.5, lo=0.0, lo_open=True, hi=10.0, unit="rad", doc="largest joint step of the branch search's other descents"
+        0.5, lo=0.0, lo_open=True, hi=10.0, unit="rad", doc="largest joint step of one iteration of a branch search descent"
     )
-    branch_random_seeds: int = param(256, lo=0, hi=100000, doc="seeded random start configurations of the branch search")
-    branch_enough: int = param(6, lo=1, hi=1000, doc="the branch search stops once it has found this many distinct solutions")
+    branch_random_seeds: int = param(
+        256, lo=0, hi=100000, doc="seeded random start configurations of the branch search"
+    )
+    branch_enough: int = param(
+        6, lo=1, hi=1000, doc="the branch search stops once it has found this many distinct solutions"
+    )
     branch_distinct: float = param(
         0.05, lo=0.0, hi=10.0, unit="rad", doc="branch search solutions closer than this in every joint count as one"
     )

@@ -117,6 +117,16 @@ class Perception:
         self.history: dict[str, list] = {}  # learned id -> centres seen whole since it last moved
         self.known_parent: dict[str, str | None] = {}  # learned id -> container, as last known
 
+    def _below(self, inner: str, outer: str) -> bool:
+        """Was ``inner`` (transitively) inside ``outer`` as last known?"""
+        cur, seen = inner, set()
+        while cur is not None and cur not in seen:
+            seen.add(cur)
+            cur = self.known_parent.get(cur)
+            if cur == outer:
+                return True
+        return False
+
     def placed(self, cup: str, into: str) -> None:
         """The child put ``cup`` into (or onto) ``into`` itself: it knows where it is when hidden."""
         self.known_parent[cup] = into
@@ -235,6 +245,9 @@ class Perception:
                     key = g.radius[ib]  # the smallest container / support
                     if best is None or key < best_key:
                         best, best_key = b, key
+            known = self.known_parent.get(a)
+            if best is not None and known is not None and known != best and self._below(known, best):
+                best = known  # still inside the cup it was known in, which is inside ``best``
             if best is not None:
                 parent[a] = best
         # a cup held by the hand stands on nothing

@@ -348,7 +348,8 @@ class Retrieval:
         cfg = self.cfg
         if self.model == "mcs":
             parent = {c: pc.parent.get(c) for c in self.cups}
-            pending = [g for g in self.goals if g.k not in self.given_up]
+            # sub-goals achieved before stay achieved for the higher level (it saw them done)
+            pending = [g for g in self.goals if g.k not in self.given_up and g.k not in self.done]
             self.plan = simulate(pending, parent)
             if not self.plan:
                 return None

@@ -30,6 +30,7 @@ from .robot_model import RobotModel
 
 DONE, UNREACHABLE, TIMED_OUT = "done", "unreachable", "timed_out"
 GAZE_JOINTS = HEAD_JOINTS + EYE_JOINTS["left"] + EYE_JOINTS["right"]
+IDLE_HOLD_TOLERANCE = 0.005  # [m] drift of the idle palm before its arm corrects it
 EYE_FRAMES = (EYE_LINK["left"], EYE_LINK["right"])
 #: Palm frame (+X out of the palm, +Z to the fingertips) facing down, fingers along world +X.
 PALM_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -112,6 +113,12 @@ class MotorServo:
             for side in ("left", "right")
         }
         self.gaze_solver = make_solver(solver, self.model, GAZE_JOINTS, eye_frames=EYE_FRAMES, config=cfg)
+        # the idle arm alone, to hold its palm where it was left while the acting arm's solver
+        # moves the trunk (without it the idle hand swings with the trunk, under the table)
+        self.hold_solvers = {
+            side: make_solver(solver, self.model, ARM_JOINTS[side], hand_frame=PALM_LINK[side], config=cfg)
+            for side in ("left", "right")
+        }
         self.control_steps = control_steps
         self.dt = control_steps * scene.dt  # [s] control period
         self.q_ref = scene.joint_positions(robot, self.names)  # commanded configuration [rad]
@@ -121,12 +128,13 @@ class MotorServo:
         index = {n: i for i, n in enumerate(self.names)}
         self._posture_index = {
             id(s): np.array([index[j] for j in s.controlled_joints])
-            for s in (*self.solvers.values(), self.gaze_solver)
+            for s in (*self.solvers.values(), self.gaze_solver, *self.hold_solvers.values())
         }
         self.gaze: Callable[[], np.ndarray | None] = lambda: None
         self.on_step = list(on_step or [])
         self._palm_ids = {s: self.model.frame_id(PALM_LINK[s]) for s in ("left", "right")}
         self.last: StepResult | None = None
+        self._held = {s: self.palm_reference(s)[0] for s in ("left", "right")}  # [m] world
 
     # -- poses ------------------------------------------------------------------------------
     def frame_world(self, frame: str) -> np.ndarray:
@@ -160,6 +168,8 @@ class MotorServo:
         )
         if side is not None and (position is not None or rotation is not None):
             r = self._step(self.solvers[side], targets)
+            r = self._hold_idle("right" if side == "left" else "left", r)
+            self._held[side] = self.body.to_world(self.model.frame_pose(r.q, PALM_LINK[side])[0])
         elif g is not None:
             r = self._step(self.gaze_solver, Targets(gaze_point=targets.gaze_point))
         else:
@@ -172,6 +182,18 @@ class MotorServo:
         for f in self.on_step:
             f(self.scene)
         return r
+
+    def _hold_idle(self, side: str, r: StepResult) -> StepResult:
+        """Correct ``r`` so that the idle ``side``'s palm stays where it was left (world frame)."""
+        held = self._held[side]
+        pos = self.body.to_world(self.model.frame_pose(r.q, PALM_LINK[side])[0])
+        if float(np.linalg.norm(pos - held)) <= IDLE_HOLD_TOLERANCE:
+            return r
+        solver = self.hold_solvers[side]
+        solver.q_posture = r.q[self._posture_index[id(solver)]]
+        fix = solver.step(r.q, Targets(hand_position=self.body.to_base(held)), self.dt)
+        return StepResult(q=fix.q, dq=r.dq, position_error=r.position_error,
+                          rotation_error=r.rotation_error, gaze_error=r.gaze_error, info=r.info)
 
     def _step(self, solver, targets: Targets) -> StepResult:
         solver.q_posture = self.q_ref[self._posture_index[id(solver)]]

@@ -186,6 +186,12 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
         if log is not None:
             log.move = i
         results.append(_execute(scene, servo, move, demo, log))
+        following = plan.moves[i + 1] if i + 1 < len(plan.moves) else None
+        if following is not None and following.hand != move.hand:
+            # the other hand acts next: this one goes back to rest, out of the way of the cups
+            # and of the child's view (it would otherwise hover over the structure it built)
+            prim.reach(servo, move.hand, rest_palm(scene, ACTOR, move.hand, demo), demo.move_duration,
+                       demo.reach_tolerance, demo.segment_timeout)
     if log is not None:
         log.move = -1
     _rest(scene, servo, demo, plan, log)

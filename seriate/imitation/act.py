@@ -37,6 +37,11 @@ class Executor:
         self.scene, self.cfg = scene, cfg
         control = dataclasses.replace(control or ControlConfig(), orientation_cost=cfg.orientation_cost)
         self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, CONTROL_STEPS, on_step)
+        if hasattr(self.servo, "_hold_idle"):
+            # the caretaker's servo pins its idle palm in the world while the acting arm's solver
+            # moves the trunk; for the seated child (palms start in its lap) that contorts the idle
+            # arm and its next reach stalls. The child's idle arm simply rides with the trunk.
+            self.servo._hold_idle = lambda side, r: r
         self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
         self.shaped = {"left": False, "right": False}
         self.look: np.ndarray | None = None
@@ -185,7 +190,13 @@ class Executor:
         c = self.cfg
         for side, y in (("left", -c.ready_side), ("right", c.ready_side)):
             goal = np.array([c.ready_x, y, self.scene.table_top_z + c.ready_height])
-            prim.reach(self.servo, side, goal, c.move_duration, c.reach_tolerance, c.segment_timeout)
+            for attempt in range(3):  # from the lap the solver can stall: come up in steps
+                r = prim.reach(self.servo, side, goal, c.move_duration, c.reach_tolerance, c.segment_timeout)
+                if r.ok:
+                    break
+                here = self.servo.palm_measured(side)[0]
+                prim.reach(self.servo, side, 0.5 * (here + goal) + np.array([0.0, 0.0, 0.05]), c.move_duration,
+                           c.reach_tolerance, c.segment_timeout)
 
     def _riding(self, cup) -> tuple:
         """The cups riding in the held cup: touching it (or them) while it hangs in the air. Their

@@ -243,7 +243,9 @@ class Command:
 
 # ----------------------------------------------------------------------------- internal simulation
 def _is_structure(parent: dict[str, str | None], cups: set[str], top: str) -> bool:
-    """Do ``cups`` form exactly the tree under ``top``, with ``top`` standing on the table?"""
+    """Can ``cups`` be acted on as the structure under ``top``: ``top`` stands on the table, holds
+    no cup foreign to them, and is a structure if they are (a hidden cup the child lost track of
+    does not undo a structure it built)."""
     if parent.get(top) is not None:
         return False
     tree, todo = set(), [top]
@@ -252,7 +254,7 @@ def _is_structure(parent: dict[str, str | None], cups: set[str], top: str) -> bo
         if x not in tree:
             tree.add(x)
             todo += [k for k, p in parent.items() if p == x]
-    return tree == cups
+    return tree <= cups and len(tree) >= min(2, len(cups))
 
 
 def _satisfied(parent: dict[str, str | None], goal: Goal) -> bool:

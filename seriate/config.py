@@ -18,6 +18,7 @@ from typing import Any, Mapping
 
 from .configbase import load_toml, section, set_dotted, to_dict, update, validate
 from .control.config import ControlConfig
+from .imitation.config import ImitationConfig, RetrievalConfig
 from .model.config import ModelConfig
 from .robota_driver.config import RobotaConfig
 from .vision.config import CameraConfig
@@ -32,6 +33,8 @@ class Config:
     model: ModelConfig = section(ModelConfig)
     control: ControlConfig = section(ControlConfig)
     robota: RobotaConfig = section(RobotaConfig)
+    retrieval: RetrievalConfig = section(RetrievalConfig)
+    imitation: ImitationConfig = section(ImitationConfig)
 
     def to_dict(self) -> dict[str, Any]:
         return to_dict(self)

@@ -100,7 +100,7 @@ class MotorServo:
     """
 
     def __init__(self, scene, robot: str, solver: str = "dls", control: ControlConfig | None = None,
-                 control_steps: int = 4, on_step: list[Callable] | None = None):
+                 control_steps: int = 4, on_step: list[Callable] | None = None, hold_idle: bool = True):
         self.scene = scene
         self.robot = robot
         self.body = scene.robots[robot]
@@ -120,6 +120,7 @@ class MotorServo:
             for side in ("left", "right")
         }
         self.control_steps = control_steps
+        self.hold_idle = hold_idle  # correct the idle arm against the trunk's motion (_hold_idle)
         self.dt = control_steps * scene.dt  # [s] control period
         self.q_ref = scene.joint_positions(robot, self.names)  # commanded configuration [rad]
         # each step's posture reference is where the arm is: the posture task then only damps
@@ -168,7 +169,8 @@ class MotorServo:
         )
         if side is not None and (position is not None or rotation is not None):
             r = self._step(self.solvers[side], targets)
-            r = self._hold_idle("right" if side == "left" else "left", r)
+            if self.hold_idle:
+                r = self._hold_idle("right" if side == "left" else "left", r)
             self._held[side] = self.body.to_world(self.model.frame_pose(r.q, PALM_LINK[side])[0])
         elif g is not None:
             r = self._step(self.gaze_solver, Targets(gaze_point=targets.gaze_point))

@@ -36,12 +36,11 @@ class Executor:
                  on_step: list[Callable] | None = None):
         self.scene, self.cfg = scene, cfg
         control = dataclasses.replace(control or ControlConfig(), orientation_cost=cfg.orientation_cost)
-        self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, CONTROL_STEPS, on_step)
-        if hasattr(self.servo, "_hold_idle"):
-            # the caretaker's servo pins its idle palm in the world while the acting arm's solver
-            # moves the trunk; for the seated child (palms start in its lap) that contorts the idle
-            # arm and its next reach stalls. The child's idle arm simply rides with the trunk.
-            self.servo._hold_idle = lambda side, r: r
+        # the caretaker's servo pins its idle palm in the world while the acting arm's solver
+        # moves the trunk; for the seated child (palms start in its lap) that contorts the idle
+        # arm and its next reach stalls. The child's idle arm simply rides with the trunk.
+        self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, CONTROL_STEPS, on_step,
+                                     hold_idle=False)
         self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
         self.shaped = {"left": False, "right": False}
         self.look: np.ndarray | None = None

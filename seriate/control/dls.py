@@ -76,25 +76,10 @@ class DLSSolver(KinematicSolver):
         self.cfg = cfg = config if config is not None else ControlConfig()
         model = robot.model
         self._model, self._data = model, model.createData()
-        names = tuple(controlled_joints)
-        if not names:
-            raise ControlError("the solver needs at least one joint to control")
-        if len(set(names)) != len(names):
-            raise ControlError(f"controlled joints are listed twice: {sorted(names)}")
-        iq, iv = [], []
-        for name in names:
-            if not model.existJointName(name):
-                raise ControlError(
-                    f"{robot.urdf_path.name} has no joint {name!r}; joints: {', '.join(robot.joint_names)}"
-                )
-            j = model.joints[model.getJointId(name)]
-            if j.nq != 1 or j.nv != 1:
-                raise ControlError(f"joint {name!r} is not a 1-DOF joint; the solver drives 1-DOF joints only")
-            iq.append(j.idx_q)
-            iv.append(j.idx_v)
+        names, iq, iv = robot.joint_indices(controlled_joints)
         self.controlled_joints = names
         self.n = len(names)
-        self._iq, self._iv = np.array(iq), np.array(iv)
+        self._iq, self._iv = iq, iv
         self.q_min = np.array(model.lowerPositionLimit)[self._iq]  # [rad]
         self.q_max = np.array(model.upperPositionLimit)[self._iq]  # [rad]
         v = np.array(model.velocityLimit)[self._iv]

@@ -69,29 +69,11 @@ class QPController(KinematicSolver):
         self.cfg = cfg = config if config is not None else ControlConfig()
         model = robot.model
         self._model, self._data = model, model.createData()
-        names = tuple(controlled_joints)
-        if not names:
-            raise ControlError("the controller needs at least one joint to control")
-        if len(set(names)) != len(names):
-            raise ControlError(f"controlled joints are listed twice: {sorted(names)}")
-        idx_q, idx_v = [], []
-        for name in names:
-            if not model.existJointName(name):
-                raise ControlError(
-                    f"{robot.urdf_path.name} has no joint {name!r}; joints: {', '.join(robot.joint_names)}"
-                )
-            j = model.joints[model.getJointId(name)]
-            if j.nq != 1 or j.nv != 1:
-                raise ControlError(
-                    f"joint {name!r} has {j.nq} configuration coordinates; the controller drives "
-                    "1-DOF revolute or prismatic joints only"
-                )
-            idx_q.append(j.idx_q)
-            idx_v.append(j.idx_v)
+        names, idx_q, idx_v = robot.joint_indices(controlled_joints)
         self.controlled_joints = names
         self.n = n = len(names)
-        self._iq = np.array(idx_q)
-        self._iv = np.array(idx_v)
+        self._iq = idx_q
+        self._iv = idx_v
         # slices instead of index arrays when the joints are consecutive (the usual chain)
         self._sq = _as_slice(self._iq)
         self._sv = _as_slice(self._iv)

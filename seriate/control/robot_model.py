@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ModelFileError
+from ..errors import ControlError, ModelFileError
 
 
 @dataclass
@@ -48,6 +48,34 @@ class RobotModel:
             q_max=np.array(model.upperPositionLimit, dtype=float),
             v_max=np.array(model.velocityLimit, dtype=float),
         )
+
+    def joint_indices(self, controlled_joints) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+        """Validate the joints a solver controls; return (names, indices in q, indices in v).
+
+        Raises ControlError for an empty or repeated list, an unknown joint, or a joint with
+        more than one degree of freedom (the solvers drive 1-DOF joints only).
+        """
+        model = self.model
+        names = tuple(controlled_joints)
+        if not names:
+            raise ControlError("the solver needs at least one joint to control")
+        if len(set(names)) != len(names):
+            raise ControlError(f"controlled joints are listed twice: {sorted(names)}")
+        idx_q, idx_v = [], []
+        for name in names:
+            if not model.existJointName(name):
+                raise ControlError(
+                    f"{self.urdf_path.name} has no joint {name!r}; joints: {', '.join(self.joint_names)}"
+                )
+            j = model.joints[model.getJointId(name)]
+            if j.nq != 1 or j.nv != 1:
+                raise ControlError(
+                    f"joint {name!r} has {j.nq} configuration coordinates; the solvers drive "
+                    "1-DOF revolute or prismatic joints only"
+                )
+            idx_q.append(j.idx_q)
+            idx_v.append(j.idx_v)
+        return names, np.array(idx_q), np.array(idx_v)
 
     def frame_id(self, name: str) -> int:
         if not self.model.existFrame(name):

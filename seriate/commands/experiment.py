@@ -216,6 +216,11 @@ def run(args) -> int:
         raise ConfigError(f"--seed-base {args.seed_base}: seeds must lie in 0 .. 2**31 - 1")
     from ..episode import run_episode, write_outputs
 
+    if args.figures:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise SeriateError("--figures needs matplotlib: pip install 'seriate[plots]'") from None
     if args.stream is not None:
         from ..vision.stream import read_meta
 

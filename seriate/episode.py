@@ -74,6 +74,10 @@ class EpisodeResult:
     images: list = field(default_factory=list)  # the child's left-eye images (every IMAGE_EVERY-th frame)
     _frame_count: int = 0
     vision_errors: list = field(default_factory=list)
+    # the child's combining acts as motor targets in object coordinates, world frame [m], in the
+    # format of the demonstration's motor_targets.json (docs/demo_log.md), for `seriate run`;
+    # read off the world state for the record only, never fed back to the child
+    motor_targets: list = field(default_factory=list)
 
     @property
     def simulated_time(self) -> float:
@@ -273,6 +277,12 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 act = classify_act(before, after) if before is not None else None
                 if act is not None:
                     res.acts.append(with_criteria(act, before, cmd.hand, hand_xy, CHILD_LEFT_SIGN))
+                    res.motor_targets.append({
+                        "action": "carry", "target": act.target,
+                        "target_xyz": [round(float(x), 6) for x in before.cups[act.target].position],
+                        "recipient": act.recipient,
+                        "recipient_xyz": [round(float(x), 6) for x in before.cups[act.recipient].position],
+                        "hand": cmd.hand})
                 res.states.append(after)
                 # reported by its outcome: the unit combined with another cup (a segment that timed
                 # out a few mm short still put the cup there)
@@ -327,8 +337,9 @@ def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool =
 
 
 def write_outputs(res: EpisodeResult, folder) -> list:
-    """Into ``folder``: episode.json (actions, structure, acts, outcome), Figures 3 and 4 of what
-    the child learned, the Figure 5 analogue (fig5_timeline.png) and child_camera.gif."""
+    """Into ``folder``: episode.json (actions, structure, acts, outcome), motor_targets.json (the
+    child's combining acts, for ``seriate run``), Figures 3 and 4 of what the child learned, the
+    Figure 5 analogue (fig5_timeline.png) and child_camera.gif."""
     import json
     from pathlib import Path
 
@@ -352,6 +363,8 @@ def write_outputs(res: EpisodeResult, folder) -> list:
             "timings": {**res.timings.__dict__, "ik_and_control": res.timings.ik_and_control},
             "lost_frames": res.lost_frames,
         }, indent=1) + "\n")
+        out.append(folder / "motor_targets.json")
+        out[-1].write_text(json.dumps(res.motor_targets, indent=1) + "\n")
     except OSError as exc:
         raise SeriateError(f"cannot write {str(folder)!r}: {exc.strerror}") from None
     out += write_figures(res.learned.structure, folder)

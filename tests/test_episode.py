@@ -44,6 +44,21 @@ def test_figure_5_two_step_embedding(episode):
     assert res.retrieval_log and res.retrieval_log[-1]["V"].shape == (2, 4)
 
 
+def test_the_imitation_plays_on_the_robota_arm(episode, tmp_path):
+    """The child's combining acts become motor targets that `seriate run` plays on the arm."""
+    from seriate.cli import main
+    from seriate.episode import write_outputs
+    from seriate.robota_driver.workspace import load_motor_targets
+
+    res, _ = episode
+    write_outputs(res, tmp_path)
+    moves = load_motor_targets(tmp_path / "motor_targets.json")
+    assert [(m["target"], m["recipient"]) for m in moves] == [("cup0", "cup1"), ("cup1", "cup2")]
+    assert main(["run", "--robot", "robota", "--port", "emulator", "--from", str(tmp_path)]) == 0
+    played = json.loads((tmp_path / "robota_run.json").read_text())
+    assert played["reached"] == played["waypoints"] == 12, played
+
+
 BLOCKER = textwrap.dedent('''
     import importlib.abc, json, sys
     class Block(importlib.abc.MetaPathFinder):

@@ -15,18 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SeriateError
+from ..model.figures import _figure
 from ..model.retrieval import CHAIN
 
 
-def _figure(w: float, h: float):
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError:
-        raise SeriateError("the figures need matplotlib: pip install 'seriate[plots]'") from None
-    fig = Figure(figsize=(w, h), dpi=100)
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def timeline_figure(log: list[dict], goals: list, path: str | Path, title: str = "") -> Path:

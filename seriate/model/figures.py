@@ -22,6 +22,8 @@ from .structure import LearnedStructure
 
 
 def _figure(width: float, height: float):
+    """A matplotlib Figure on the Agg canvas (no pyplot, no display); shared by the figures of
+    the model and of the imitation."""
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure

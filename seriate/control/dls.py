@@ -25,34 +25,15 @@ from .base import KinematicSolver, StepResult, Targets
 from .config import ControlConfig
 from .limits import step_box
 from .robot_model import RobotModel
-from .tasks import orientation_task, position_task, rotation_angle
+from .tasks import gaze_task, orientation_task, position_task, rotation_angle
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _gaze(o: np.ndarray, R: np.ndarray, J6: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The gaze task of ``tasks.gaze_task`` (optical axis +X of ``R`` turned to the point ``g``),
-    written with explicit cross products: np.cross costs ~50 us a call, a third of a step."""
-    a = R[:, 0]
-    r = g - o
-    L = math.sqrt(float(r @ r))
-    if L < 1e-9:
-        return np.zeros(3), np.zeros((3, J6.shape[1]))
-    d = r / L
-    s = np.array([a[1] * d[2] - a[2] * d[1], a[2] * d[0] - a[0] * d[2], a[0] * d[1] - a[1] * d[0]])
-    sin_t = math.sqrt(float(s @ s))
-    cos_t = float(a @ d)
-    angle = math.atan2(sin_t, cos_t)
-    if sin_t > 1e-12:
-        e = s * (angle / sin_t)
-    elif cos_t < 0.0:  # pointing away: turn about an axis orthogonal to a
-        k = np.array([0.0, -a[2], a[1]]) if abs(a[0]) < 0.9 else np.array([a[2], 0.0, -a[0]])
-        e = k * (angle / math.sqrt(float(k @ k)))
-    else:
-        e = np.zeros(3)
-    d_hat = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
-    J_rel = J6[3:] + (d_hat @ J6[:3]) / L
-    return e, J_rel - np.outer(a, a @ J_rel)
+    """The gaze task's error and Jacobian (``tasks.gaze_task``, optical axis +X of ``R``)."""
+    e, J, _ = gaze_task(o, R, J6, g)
+    return e, J
 
 
 class DLSSolver(KinematicSolver):

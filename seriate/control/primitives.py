@@ -211,6 +211,24 @@ def _interp_rotation(R0: np.ndarray, R1: np.ndarray, s: float) -> np.ndarray:
     return pin.exp3(s * pin.log3(R1 @ R0.T)) @ R0
 
 
+def _segment(servo: MotorServo, side: str, goal: np.ndarray, rotation, duration: float,
+             stop: Callable[[], bool] | None = None) -> tuple[np.ndarray | None, bool]:
+    """Palm reference of ``side`` from where it is to ``goal`` [m] with minimum-jerk time scaling
+    over ``duration`` [s]; ``rotation`` as in :func:`move_palm`. Returns the final reference
+    rotation (None when left free) and whether ``stop()`` ended the segment early."""
+    p0, R0 = servo.palm_reference(side)
+    free = isinstance(rotation, str)
+    R1 = R0 if rotation is None else (None if free else rotation)
+    n = max(1, int(math.ceil(duration / servo.dt)))
+    for i in range(1, n + 1):
+        s = min_jerk(i / n)
+        R = level(servo.palm_reference(side)[1]) if free else _interp_rotation(R0, R1, s)
+        servo.tick(side, p0 + s * (goal - p0), R)
+        if stop is not None and stop():
+            return R1, True
+    return R1, False
+
+
 def move_palm(servo: MotorServo, side: str, goal: np.ndarray, rotation: np.ndarray | None,
               duration: float, tolerance: float, timeout: float, name: str = "move") -> PrimitiveResult:
     """Palm of ``side`` to world ``goal`` [m] (and ``rotation``), minimum jerk over ``duration`` [s].
@@ -220,15 +238,9 @@ def move_palm(servo: MotorServo, side: str, goal: np.ndarray, rotation: np.ndarr
     and leaves its turn about the vertical free (a cup held from above stays upright).
     """
     t0 = servo.scene.time
-    p0, R0 = servo.palm_reference(side)
     goal = np.asarray(goal, dtype=float)
     free = isinstance(rotation, str)
-    R1 = R0 if rotation is None else (level(R0) if free else rotation)
-    n = max(1, int(math.ceil(duration / servo.dt)))
-    for i in range(1, n + 1):
-        s = min_jerk(i / n)
-        R = level(servo.palm_reference(side)[1]) if free else _interp_rotation(R0, R1, s)
-        servo.tick(side, p0 + s * (goal - p0), R)
+    R1, _ = _segment(servo, side, goal, rotation, duration)
     history: list[tuple[float, float]] = []
     window = max(2, int(round(_STALL_WINDOW / servo.dt)))
     deadline = servo.scene.time + timeout
@@ -310,16 +322,10 @@ def carry(servo: MotorServo, side: str, point: np.ndarray, duration: float, tole
     if not stop_on_contact:
         return move_palm(servo, side, goal, rotation, duration, tolerance, timeout, name)
     t0 = servo.scene.time
-    p0, R0 = servo.palm_reference(side)
     free = isinstance(rotation, str)
-    R1 = R0 if rotation is None else (level(R0) if free else rotation)
-    n = max(1, int(math.ceil(duration / servo.dt)))
-    for i in range(1, n + 1):
-        s = min_jerk(i / n)
-        R = level(servo.palm_reference(side)[1]) if free else _interp_rotation(R0, R1, s)
-        servo.tick(side, p0 + s * (goal - p0), R)
-        if _touching(servo.scene, cup, carried):
-            return PrimitiveResult(name, DONE, 0.0, servo.scene.time - t0)
+    R1, touched = _segment(servo, side, goal, rotation, duration, stop=lambda: _touching(servo.scene, cup, carried))
+    if touched:
+        return PrimitiveResult(name, DONE, 0.0, servo.scene.time - t0)
     res = move_palm(servo, side, goal, rotation if free else R1, 0.0, tolerance, timeout, name)
     res.duration = servo.scene.time - t0
     return res

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SeriateError
-from ..model.figures import _figure
+from ..model.figures import _figure, _save
 from ..model.retrieval import CHAIN
 
 
@@ -50,13 +50,7 @@ def timeline_figure(log: list[dict], goals: list, path: str | Path, title: str =
     fig.suptitle(title or "cell-assembly activations during imitation and the actions taken (cf. Figure 5)",
                  fontsize=9, y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
-    except OSError as exc:
-        raise SeriateError(f"cannot write {str(path)!r}: {exc.strerror}") from None
-    return path
+    return _save(fig, path)
 
 
 def camera_animation(images: list[np.ndarray], path: str | Path, fps: float = 10.0) -> Path:

@@ -70,6 +70,16 @@ class WorldConfig:
     rest_spin: float = param(
         0.03, lo=0.0, hi=10.0, unit="rad/s", doc="a cup turning slower than this is at rest and may sleep"
     )
+    rest_drift: float = param(
+        0.001, lo=0.0, hi=0.05, unit="m",
+        doc="a cup that moved at most this over rest_window is settled (a rocking nest) and may sleep",
+    )
+    rest_turn: float = param(
+        0.03, lo=0.0, hi=1.0, unit="rad", doc="... and turned at most this over rest_window",
+    )
+    rest_window: float = param(
+        0.08, lo=0.0, lo_open=True, hi=5.0, unit="s", doc="time over which rest_drift and rest_turn are judged",
+    )
     motor_gain: float = param(
         0.2, lo=0.0, lo_open=True, hi=1.0, doc="position gain of the joint servos (PyBullet positionGain)"
     )

@@ -97,6 +97,7 @@ class Scene:
         self.cups: list[CupBody] = []
         self.robots: dict[str, RobotBody] = {}
         self.grasps: dict[tuple[str, str], tuple[str, int]] = {}  # (robot, side) -> (cup, constraint)
+        self._rest_probe: dict[int, tuple[np.ndarray, tuple, float]] = {}  # body -> (pos, orn, time)
 
     @staticmethod
     def build(cfg: WorldConfig, gui: bool = False, cup_positions: np.ndarray | None = None) -> "Scene":
@@ -224,8 +225,10 @@ class Scene:
     def sleep_resting(self) -> list[str]:
         """Put the cups at rest to sleep now instead of after Bullet's 2 s: a resting nest of
         compound cups then costs nothing until something moving touches it (which wakes it).
-        Only when every cup not held, and not in a pile touching a held cup, is at rest.
-        Returns the names of the cups put to sleep."""
+        Only when every cup not held, and not in a pile touching a held cup, is at rest: slower
+        than ``rest_speed`` / ``rest_spin`` now, or settled (a nest whose inner cups rock on the
+        contacts but go nowhere: moved at most ``rest_drift`` / ``rest_turn`` since the probe
+        taken at least ``rest_window`` ago). Returns the names of the cups put to sleep."""
         c = self.client
         bodies = {cup.body_id for cup in self.cups}
         moving = {self.cup(name).body_id for name, _ in self.grasps.values()}
@@ -236,17 +239,33 @@ class Scene:
                 if cp[2] in bodies and cp[2] not in moving:
                     moving.add(cp[2])
                     todo.append(cp[2])
-        rest = []
+        rest, at_rest = [], True
         for cup in self.cups:
             if cup.body_id in moving:
+                self._rest_probe.pop(cup.body_id, None)
                 continue
-            v, w = p.getBaseVelocity(cup.body_id, physicsClientId=c)
-            if max(map(abs, v)) >= self.cfg.rest_speed or max(map(abs, w)) >= self.cfg.rest_spin:
-                return []
+            if not self._resting(cup.body_id):
+                at_rest = False
             rest.append(cup)
+        if not at_rest:
+            return []
         for cup in rest:
             p.changeDynamics(cup.body_id, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=c)
         return [cup.name for cup in rest]
+
+    def _resting(self, body: int) -> bool:
+        c, cfg = self.client, self.cfg
+        v, w = p.getBaseVelocity(body, physicsClientId=c)
+        slow = max(map(abs, v)) < cfg.rest_speed and max(map(abs, w)) < cfg.rest_spin
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=c)
+        pos = np.asarray(pos)
+        probe = self._rest_probe.get(body)
+        if probe is None or self.time - probe[2] >= cfg.rest_window:
+            self._rest_probe[body] = (pos, orn, self.time)
+        if slow or probe is None or self.time - probe[2] < cfg.rest_window:
+            return slow
+        turn = 2.0 * math.acos(min(1.0, abs(p.getDifferenceQuaternion(probe[1], orn)[3])))  # [rad]
+        return bool(np.linalg.norm(pos - probe[0]) <= cfg.rest_drift and turn <= cfg.rest_turn)
 
 
 # ---------------------------------------------------------------------------------------- build

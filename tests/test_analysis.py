@@ -107,3 +107,45 @@ def test_full_seriation_by_subassembly_and_by_pot(n):
         seq.append(state(xy, dict(parent)))
     methods = [x.method for x in classify_acts(seq)]
     assert methods == ["pairing"] + ["pot"] * (n - 2)
+
+
+# -- the judge's containment test (seriate.world.state.contained), on cup geometry -----------
+def _rot(angle, axis=(0.0, 1.0, 0.0)):
+    import math
+
+    import numpy as np
+
+    a = np.asarray(axis, float) * angle
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]) / max(abs(angle), 1e-12)
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+
+
+def test_containment_allows_the_tilt_the_walls_permit():
+    import math
+
+    import numpy as np
+
+    from seriate.robots import cup_spec
+    from seriate.world.state import contained
+
+    I = np.eye(3)
+    s0, s1, s4 = cup_spec(0), cup_spec(1), cup_spec(4)
+    assert contained(s0, [0, 0, s1.floor_top], I, s1, [0, 0, 0], I)  # a plain nest
+    assert contained(s0, [0.002, 0, s1.floor_top], I, s1, [0, 0, 0], I)  # off-centre by the clearance
+    # cup0 leaning 25 deg in the wide cup4: its bottom edge on the floor, its body within the walls
+    t = math.radians(25)
+    assert contained(s0, [-0.006, 0, s4.floor_top + s0.base_radius * math.sin(t)], _rot(t), s4, [0, 0, 0], I)
+    # cup0 standing on something inside cup1, its rim above cup1's rim: still inside
+    assert contained(s0, [0, 0, s1.floor_top + 0.012], I, s1, [0, 0, 0], I)
+    # its wall through the container's wall (the physics' failure once seen after a jolt): not inside
+    assert not contained(s0, [0.0098, 0, s1.floor_top], I, s1, [0, 0, 0], I)
+    # bottom inside but tilted so far that the rim would pass through the wall: not inside
+    t = math.radians(40)
+    assert not contained(s0, [0.012, 0, s4.floor_top + s0.base_radius * math.sin(t)], _rot(t), s4, [0, 0, 0], I)
+    # beside it on the table, upside down over it, or below its floor: not inside
+    assert not contained(s0, [0.1, 0, 0], I, s1, [0, 0, 0], I)
+    assert not contained(s1, [0, 0, s1.height], _rot(math.pi, (1, 0, 0)), s0, [0, 0, 0], I)
+    assert not contained(s0, [0, 0, -0.01], I, s1, [0, 0, 0], I)
+    # the container's own tilt counts: a nest tipped over together is still a nest
+    R = _rot(math.radians(60), (1, 0, 0))
+    assert contained(s0, R @ np.array([0, 0, s1.floor_top]), R, s1, [0, 0, 0], R)

@@ -43,17 +43,37 @@ class Executor:
                                      hold_idle=False)
         self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
         self.shaped = {"left": False, "right": False}
-        self.look: np.ndarray | None = None
-        self.servo.gaze = lambda: self.look
+        self.look: np.ndarray | None = None  # [m] where the eyes look now (world)
+        self._look_goal: np.ndarray | None = None  # [m] where they are going
+        self._follow: Callable[[], np.ndarray] | None = None  # a moving point the eyes follow
+        self.servo.gaze = self._gaze
 
     def hands(self) -> dict[str, np.ndarray]:
         """Palm positions [m] (proprioception: the commanded configuration)."""
         return {s: self.servo.palm_reference(s)[0] for s in ("left", "right")}
 
     def look_at(self, point) -> None:
+        """Turn the gaze to ``point`` [m] (smoothly: see :meth:`_gaze`)."""
         p = np.asarray(point, float)
         if np.all(np.isfinite(p)):
-            self.look = p
+            self._follow = None
+            self._look_goal = p
+            if self.look is None:
+                self.look = p
+
+    def _gaze(self) -> np.ndarray | None:
+        """The gaze point of this control step: it moves towards its goal (or the followed
+        point) at most ``gaze_speed``. The hand's solver moves the trunk for the gaze too: a
+        gaze that jumped to the recipient as a carry began yawed the trunk at its velocity
+        limit and jolted the held nest (inner cups were thrown into their container's wall)."""
+        goal = self._follow() if self._follow is not None else self._look_goal
+        if goal is None or self.look is None:
+            return self.look
+        d = goal - self.look
+        n = float(np.linalg.norm(d))
+        step = self.cfg.gaze_speed * self.servo.dt
+        self.look = goal.copy() if n <= step else self.look + d * (step / n)
+        return self.look
 
     def execute(self, cmd, perception, geometry_memory: dict) -> tuple[bool, list[str]]:
         """Carry out ``cmd``; (done, the primitives' reports)."""
@@ -125,7 +145,11 @@ class Executor:
             ok_recipient = False
         else:
             ok_recipient = True
-        self.look_at(r_centre)
+        # the eyes follow the carried cup, as the caretaker's do (never jump to the recipient)
+        t_centre = perception.cup_geometry(cmd.target, memory)[0]
+        if np.all(np.isfinite(t_centre)):
+            offset = servo.palm_reference(side)[0] - t_centre  # [m] the grip: palm above the seen cup
+            self._follow = lambda: servo.palm_reference(side)[0] - offset
         geo = perception.geometry()
         vis = np.asarray(perception.frame.visible, bool) & np.array([k == "cup" for k in perception.frame.kinds])
         tops = geo.centre[vis, 2] + geo.height[vis] / 2
@@ -159,6 +183,7 @@ class Executor:
             run_all(done, prim.carry(servo, side, up, c.hand_duration, c.reach_tolerance, c.segment_timeout, "nudge"))
             seat = np.array([up[0], up[1], seat[2]])
         run_all(done, prim.release(servo, side))
+        self.look_at(r_centre)
         if ok_recipient:
             perception.placed(cmd.target, cmd.recipient)
         self.held[side] = None

@@ -53,6 +53,10 @@ class ImitationConfig:
         0.3, lo=0.0, lo_open=True, hi=1.0,
         doc="position gain of the joint servos in the imitation world (the child's arm holds a cup level)",
     )
+    gaze_speed: float = param(
+        0.25, lo=0.01, hi=10.0, unit="m/s",
+        doc="fastest motion of the child's gaze point (its trunk turns for the gaze too: a jump jolts the hand)",
+    )
     settle_time: float = param(0.5, lo=0.0, hi=5.0, unit="s", doc="longest wait for the hand to settle before a grasp")
     settle_angle: float = param(
         0.02, lo=0.0, hi=1.0, unit="rad", doc="the hand has settled when its rotation is this close to the commanded"

@@ -4,9 +4,10 @@ From the simulated poses and contacts of the cups, and the grasp constraints hel
 physics engine, :func:`world_state` finds:
 
 - each cup's pose (frame at the centre of the floor's underside, +Z towards the opening);
-- the nesting forest: cup A is *inside* cup B when A's underside lies within B's walls below
-  B's rim and A rests on B or on a cup inside B (contact); A is *on* B when A stands on B's
-  rim (a tower). A cup's parent is its immediate container (the smallest cup it is inside) or
+- the nesting forest: cup A is *inside* cup B when A's body lies within B's tapered inner
+  volume (:func:`contained`: A's bottom edge above B's floor and below B's rim, A's walls within
+  B's walls up to B's rim, whatever A's tilt) and A rests on B or on a cup inside B (contact);
+  A is *on* B when A stands on B's rim (a tower). A cup's parent is its immediate container (the smallest cup it is inside) or
   the cup it stands on;
 - which cups are *hidden*: inside another cup with their rim below that cup's rim;
 - which cup each hand holds: a grasp constraint between the palm and the cup, with the palm at
@@ -33,6 +34,7 @@ R_TOLERANCE = 0.003  # [m] slack on radii
 ON_TOLERANCE = 0.01  # [m] how near B's rim A's underside must be to stand on it
 HIDDEN_TOLERANCE = 0.001  # [m] A's rim at most this above B's rim still counts as below it
 HOLD_REACH = 0.03  # [m] palm within the cup's rim radius plus this of its rim centre: holding
+RING_POINTS = 24  # generators of a cup's wall sampled by the containment test (one per wall box)
 
 
 @dataclass(frozen=True)
@@ -152,6 +154,37 @@ def _local(R_b: np.ndarray, o_b: np.ndarray, x: np.ndarray) -> np.ndarray:
     return R_b.T @ (x - o_b)
 
 
+_ANGLES = np.linspace(0.0, 2.0 * math.pi, RING_POINTS, endpoint=False)
+_RING = np.stack([np.cos(_ANGLES), np.sin(_ANGLES), np.zeros(RING_POINTS)], axis=1)
+
+
+def contained(sa, pa: np.ndarray, Ra: np.ndarray, sb, pb: np.ndarray, Rb: np.ndarray) -> bool:
+    """Does cup A (spec ``sa``, frame origin ``pa`` [m], rotation ``Ra``) lie within cup B's
+    tapered inner volume? A's bottom edge must be above B's floor (``Z_TOLERANCE``) and below
+    B's rim, and each of A's wall generators (bottom edge to rim, cut at B's rim: A may stand
+    out of B) within B's inner wall (``R_TOLERANCE``). B's inner volume is a truncated cone,
+    hence convex: a generator is inside when both its ends are. A tilted cup leaning on its
+    container's wall is inside; a cup whose wall went through the container's wall is not."""
+    Ra, Rb = np.asarray(Ra, float), np.asarray(Rb, float)
+    o = Rb.T @ (np.asarray(pa, float) - np.asarray(pb, float))  # A's origin in B's frame
+    M = Rb.T @ Ra
+    bottom = o + (_RING * sa.base_radius) @ M.T
+    top = o + (_RING * sa.rim_radius + np.array([0.0, 0.0, sa.height])) @ M.T
+    zb = bottom[:, 2]
+    if np.any(zb < sb.floor_top - Z_TOLERANCE) or np.any(zb > sb.height):
+        return False
+    zt = top[:, 2]
+    above = zt > sb.height  # cut the generator at B's rim
+    if np.any(above):
+        f = ((sb.height - zb) / np.where(above, zt - zb, 1.0))[:, None]
+        top = np.where(above[:, None], bottom + f * (top - bottom), top)
+    for pts in (bottom, top):
+        r = np.hypot(pts[:, 0], pts[:, 1])
+        if np.any(r > sb.inner_radius_at(pts[:, 2]) + R_TOLERANCE):
+            return False
+    return True
+
+
 def world_state(scene) -> WorldState:
     """The CSW of ``scene`` now, from the simulated poses, contacts and constraints."""
     c = scene.client
@@ -176,7 +209,7 @@ def world_state(scene) -> WorldState:
     def touch(a: str, b: str) -> bool:
         return tuple(sorted((a, b))) in touching
 
-    # geometric containment: A's underside within B's walls, below B's rim
+    # geometric containment: A's body within B's tapered inner volume, below B's rim
     within: dict[str, list[str]] = {n: [] for n in cups}
     on_rim: dict[str, list[str]] = {n: [] for n in cups}
     top_local: dict[tuple[str, str], float] = {}
@@ -186,8 +219,7 @@ def world_state(scene) -> WorldState:
                 continue
             x, y, h = _local(Rb, pb, pa)
             r = math.hypot(x, y)
-            inner = sb.inner_radius_at(h)
-            if sb.floor_top - Z_TOLERANCE <= h <= sb.height and r + sa.base_radius <= inner + R_TOLERANCE:
+            if contained(sa, pa, Ra, sb, pb, Rb):
                 within[a].append(b)
                 top_local[(a, b)] = float(_local(Rb, pb, pa + Ra[:, 2] * sa.height)[2])
             elif abs(h - sb.height) <= ON_TOLERANCE and r <= sb.rim_radius:

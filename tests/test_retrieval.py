@@ -130,3 +130,31 @@ def test_bad_model_and_parameters():
         Retrieval([], cups(3), "backward")
     with pytest.raises(ConfigError, match="theta_p"):
         Retrieval([], cups(3), "mcs", RetrievalConfig(theta_p=1.5))
+
+
+def test_a_unit_keeps_the_cups_hidden_in_it():
+    """A grasp CA that saw only the outer cup of a carried nest (the inner ones hidden inside it)
+    still moves them: the unit takes the cups earlier steps put into it, and MCS can plan."""
+    import copy
+
+    s = copy.deepcopy(learned(5))
+    sizes = {c: k for k, c in enumerate(cups(5))}
+    full = extract_goals(s, cups(5), sizes)
+    ids = list(s.object_ids)
+    for ca in full[2].cas[1]:  # the grasp of step 3 sees cup2 alone
+        for c in ("cup0", "cup1"):
+            s.members[ca][ids.index(c)] = False
+    partial = extract_goals(s, cups(5), sizes)
+    assert [g.unit for g in partial] == [g.unit for g in full]
+    assert partial[2].unit == ("cup2", "cup1", "cup0") and partial[3].unit[0] == "cup3"
+    assert [g.k for g in simulate(partial, {c: None for c in cups(5)})] == [0, 1, 2, 3]
+
+
+def test_goals_survive_nearly_equal_perceived_sizes():
+    """Perceived sizes of neighbouring cups can come out in the wrong order (cup2 seen a little
+    larger than cup3): the outer cup of a unit is the one nothing was put into it from, and a
+    grasp of the unit moved by the step before is that step seen again."""
+    sizes = {"cup0": 0.0, "cup1": 1.0, "cup2": 3.0, "cup3": 2.9, "cup4": 4.0}
+    goals = extract_goals(learned(5), cups(5), sizes)
+    assert [(g.top, g.into) for g in goals] == [("cup0", "cup1"), ("cup1", "cup2"), ("cup2", "cup3"), ("cup3", "cup4")]
+    assert [len(g.unit) for g in goals] == [1, 2, 3, 4]

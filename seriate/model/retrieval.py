@@ -7,7 +7,8 @@ precede it are read from the structure: the CAs of the same step (made after the
 target state) for shaping the hand, grasping and carrying. The grasp CA's cups are the moved
 unit (a grasp whose cups can go into another of the target state's cups first; when no grasp
 event was learned, the last CA of that step in which the hand was with part
-of the target state's cups). The recipient is the cup the unit went into (the smallest larger
+of the target state's cups), with the cups earlier steps put into them (hidden inside the
+grasped cup, they are out of view, not out of the hand). The recipient is the cup the unit went into (the smallest larger
 cup of the target state; a cup that only stood next to it is co-located but not combined) with
 the cups combined with it before. A target state seen again with the same unit is one goal. A :class:`Goal` keeps the CA indices of
 each node and the precedence weight of each link (learned ``W_P``, normalised by the strongest
@@ -120,6 +121,7 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
     by_size = lambda names: tuple(sorted(names, key=lambda c: -sizes.get(c, 0.0)))  # noqa: E731
     goals: list[Goal] = []
     prev_t, prev_unit, combined = -math.inf, frozenset(), set()
+    contents: dict[str, set[str]] = {}  # cup -> the cups earlier steps put into it
     for i in sorted(targets, key=lambda i: (t[i], i)):
         cups = _cups(structure, i, cup_ids)
         window = [j for j in hidden if prev_t <= t[j] <= t[i] and j != i]
@@ -133,6 +135,8 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
             grasps = [max(grasps, key=lambda j: (t[j], j))] if grasps else []
         if not grasps:
             continue
+        # a grasp of the unit moved by the previous step is that step seen again, not this one
+        grasps = [j for j in grasps if _cups(structure, j, cup_ids) != prev_unit] or grasps
 
         def fits(j: int) -> bool:  # a smaller cup goes into a larger one: the grasped unit's outer
             u = _cups(structure, j, cup_ids)  # cup is smaller than some cup it joins
@@ -142,7 +146,10 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
         unit = _cups(structure, g, cup_ids)
         if unit == prev_unit:  # the same step seen again
             continue
-        top = by_size(unit)[0]
+        # the grasped (outer) cup: the one no earlier step put into another cup of the unit, else
+        # the largest (perceived sizes of neighbouring cups can be nearly equal)
+        inner = {k for c in unit for k in contents.get(c, ())}
+        top = by_size([c for c in unit if c not in inner] or unit)[0]
         # the cup it went into: the smallest larger one of the target state (else, a tower, the
         # largest); cups merely standing next to it belong to the recipient only once combined
         rest = [c for c in cups - unit]
@@ -151,7 +158,17 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
             max(rest, key=lambda c: sizes.get(c, 0.0)) if rest else None)
         if into is None:
             continue
-        recipient = frozenset({into} | {c for c in rest if c in combined})
+        # the unit moves with whatever earlier steps put into it: a cup hidden inside the grasped
+        # one is missing from the grasp CA (out of view), not from the hand
+        moved, todo = set(unit), list(unit)
+        while todo:
+            for k in contents.get(todo.pop(), ()):
+                if k not in moved and k != into:
+                    moved.add(k)
+                    todo.append(k)
+        if goals and set(goals[-1].unit) == moved and goals[-1].into == into:  # seen again, in part
+            continue
+        recipient = frozenset({into} | {c for c in rest if c in combined and c not in moved})
         g_t = min(t[j] for j in grasps if _cups(structure, j, cup_ids) == unit)
         shapes = tuple(j for j in window if t[j] <= g_t and _has_hand(structure, j, cup_ids)
                        and (structure.kinds[j] == "shape" or structure.kinds[j] == "rotate"))
@@ -163,10 +180,12 @@ def extract_goals(structure, cup_ids, sizes: dict[str, float], cfg: RetrievalCon
         for a, b in zip(cas, cas[1:]):
             w = max((Wn[x, y] for x in a for y in b), default=0.0)
             links.append(w if w > cfg.theta_w else cfg.w_floor)
-        goals.append(Goal(len(goals), cas, tuple(links), by_size(unit), by_size(recipient),
+        outer_first = tuple([top] + [c for c in by_size(moved) if c != top])
+        goals.append(Goal(len(goals), cas, tuple(links), outer_first, by_size(recipient),
                           float(structure.V[i]), float(t[i])))
         prev_t, prev_unit = t[i], unit
-        combined |= set(unit) | {into}
+        combined |= moved | {into}
+        contents.setdefault(into, set()).update(moved)
     return goals
 
 

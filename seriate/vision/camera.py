@@ -20,6 +20,7 @@ from .config import CameraConfig
 from .errors import VisionError
 
 PROBE_LENGTH = 0.25  # [m] length of the clearance rays
+PROBE_MARGIN = 0.05  # [m] broadphase query beyond near_clearance: boxes move a step late (< 1 cm)
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,7 @@ class EyeCamera:
             client, body_id, link_index, name, cfg,
         )
         self.probe_bodies = tuple(probe_bodies)
+        self.own = (body_id, link_index)
         self.aspect = cfg.width / cfg.height
         ty = np.tan(np.deg2rad(cfg.fov) / 2.0)
         self.cos_view = 1.0 / np.sqrt(1.0 + ty**2 * (1.0 + self.aspect**2))  # frustum corner angle
@@ -102,11 +104,34 @@ class EyeCamera:
         """Refuse when collision geometry in view is within ``near_clearance`` of the eye, or
         when the eye sits inside a shape.
 
-        Rays go out from the eye along the view's centre, corners and edge midpoints, and come
-        back in along the same lines from PROBE_LENGTH away. A surface the inward ray meets but
-        the outward ray does not (a ray starting inside a shape does not hit it) means the eye
-        is inside that shape.
+        Bodies rays see (cups, table): only when the broadphase has one within
+        ``near_clearance + PROBE_MARGIN`` of the eye (its boxes are a physics step old), rays go
+        out from the eye along the view's centre, corners and edge midpoints, and come back in
+        along the same lines from PROBE_LENGTH away. A surface the inward ray meets but the
+        outward ray does not (a ray starting inside a shape does not hit it) means the eye is
+        inside that shape. ``probe_bodies`` (the robots): a closest-point query each, always.
         """
+        c = self.cfg.near_clearance
+        r = c + PROBE_MARGIN
+        near = p.getOverlappingObjects((eye - r).tolist(), (eye + r).tolist(), physicsClientId=self.client)
+        if near and any(b not in self.probe_bodies for b, _ in near):
+            self._check_rays(eye, forward, up)
+        for body in self.probe_bodies:
+            pts = p.getClosestPoints(
+                bodyA=-1, bodyB=body, distance=0.0, collisionShapeA=self._probe,
+                collisionShapePositionA=eye.tolist(), physicsClientId=self.client,
+            )
+            for pt in pts:
+                if (body, pt[4]) == self.own:
+                    continue
+                v = np.asarray(pt[6]) - eye
+                dist = float(np.linalg.norm(v))
+                if pt[8] < -c:  # penetration deeper than the probe's radius: the eye is inside
+                    self._refuse(eye, (body, pt[4]), 0.0, "around the eye: the eye is inside it")
+                if v @ forward >= self.cos_view * dist:  # in the view cone (or at the eye)
+                    self._refuse(eye, (body, pt[4]), dist, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
+
+    def _check_rays(self, eye: np.ndarray, forward: np.ndarray, up: np.ndarray) -> None:
         c = self.cfg.near_clearance
         length = max(PROBE_LENGTH, 2.0 * c)
         d = frustum_directions(forward, up, self.cfg.fov, self.aspect)
@@ -116,7 +141,7 @@ class EyeCamera:
             np.vstack([near_pts, far_pts]).tolist(), np.vstack([far_pts, near_pts]).tolist(),
             physicsClientId=self.client,
         )
-        own = (self.body_id, self.link_index)
+        own = self.own
         k = len(d)
         for i in range(k):
             out, back = hits[i], hits[k + i]
@@ -126,20 +151,6 @@ class EyeCamera:
                 self._refuse(eye, out, d_out, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
             if d_in < d_out - 1e-6:
                 self._refuse(eye, back, d_in, "around the eye: the eye is inside it")
-        for body in self.probe_bodies:
-            pts = p.getClosestPoints(
-                bodyA=-1, bodyB=body, distance=0.0, collisionShapeA=self._probe,
-                collisionShapePositionA=eye.tolist(), physicsClientId=self.client,
-            )
-            for pt in pts:
-                if (body, pt[4]) == own:
-                    continue
-                v = np.asarray(pt[6]) - eye
-                dist = float(np.linalg.norm(v))
-                if pt[8] < -c:  # penetration deeper than the probe's radius: the eye is inside
-                    self._refuse(eye, (body, pt[4]), 0.0, "around the eye: the eye is inside it")
-                if v @ forward >= self.cos_view * dist:  # in the view cone (or at the eye)
-                    self._refuse(eye, (body, pt[4]), dist, "closer than camera.near_clearance = " f"{c * 1000:.1f} mm")
 
     def _refuse(self, eye: np.ndarray, hit, dist: float, what: str) -> None:
         raise VisionError(

@@ -87,7 +87,7 @@
     </visual>
     <visual>
       <origin xyz="0 0 0.01" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.08"/></geometry>
+      <geometry><box size="0.09 0.09 0.08"/></geometry>
       <material name="skin"/>
     </visual>
     <collision>
@@ -114,12 +114,12 @@
     </inertial>
     <visual>
       <origin xyz="-0.015 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.013"/></geometry>
+      <geometry><box size="0.026 0.026 0.026"/></geometry>
       <material name="eye_white"/>
     </visual>
     <visual>
       <origin xyz="-0.0062 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.0052"/></geometry>
+      <geometry><box size="0.0104 0.0104 0.0104"/></geometry>
       <material name="pupil"/>
     </visual>
   </link>
@@ -138,12 +138,12 @@
     </inertial>
     <visual>
       <origin xyz="-0.015 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.013"/></geometry>
+      <geometry><box size="0.026 0.026 0.026"/></geometry>
       <material name="eye_white"/>
     </visual>
     <visual>
       <origin xyz="-0.0062 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.0052"/></geometry>
+      <geometry><box size="0.0104 0.0104 0.0104"/></geometry>
       <material name="pupil"/>
     </visual>
   </link>
@@ -169,12 +169,12 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.3"/></geometry>
+      <geometry><box size="0.09 0.09 0.3"/></geometry>
       <material name="body"/>
     </visual>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.05"/></geometry>
+      <geometry><box size="0.1 0.1 0.1"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -190,7 +190,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.038" length="0.25"/></geometry>
+      <geometry><box size="0.076 0.076 0.25"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -275,12 +275,12 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.3"/></geometry>
+      <geometry><box size="0.09 0.09 0.3"/></geometry>
       <material name="body"/>
     </visual>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.05"/></geometry>
+      <geometry><box size="0.1 0.1 0.1"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -296,7 +296,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.038" length="0.25"/></geometry>
+      <geometry><box size="0.076 0.076 0.25"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -367,7 +367,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.07" length="0.4"/></geometry>
+      <geometry><box size="0.14 0.14 0.4"/></geometry>
       <material name="body"/>
     </visual>
   </link>
@@ -379,7 +379,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.21" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.42"/></geometry>
+      <geometry><box size="0.1 0.1 0.42"/></geometry>
       <material name="body"/>
     </visual>
   </link>
@@ -403,7 +403,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.2" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.07" length="0.4"/></geometry>
+      <geometry><box size="0.14 0.14 0.4"/></geometry>
       <material name="body"/>
     </visual>
   </link>
@@ -415,7 +415,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.21" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.42"/></geometry>
+      <geometry><box size="0.1 0.1 0.42"/></geometry>
       <material name="body"/>
     </visual>
   </link>

@@ -87,7 +87,7 @@
     </visual>
     <visual>
       <origin xyz="0 0 0.006" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.027" length="0.048"/></geometry>
+      <geometry><box size="0.054 0.054 0.048"/></geometry>
       <material name="skin"/>
     </visual>
     <collision>
@@ -114,12 +114,12 @@
     </inertial>
     <visual>
       <origin xyz="-0.009 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.0078"/></geometry>
+      <geometry><box size="0.0156 0.0156 0.0156"/></geometry>
       <material name="eye_white"/>
     </visual>
     <visual>
       <origin xyz="-0.00372 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.00312"/></geometry>
+      <geometry><box size="0.00624 0.00624 0.00624"/></geometry>
       <material name="pupil"/>
     </visual>
   </link>
@@ -138,12 +138,12 @@
     </inertial>
     <visual>
       <origin xyz="-0.009 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.0078"/></geometry>
+      <geometry><box size="0.0156 0.0156 0.0156"/></geometry>
       <material name="eye_white"/>
     </visual>
     <visual>
       <origin xyz="-0.00372 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.00312"/></geometry>
+      <geometry><box size="0.00624 0.00624 0.00624"/></geometry>
       <material name="pupil"/>
     </visual>
   </link>
@@ -169,12 +169,12 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.027" length="0.18"/></geometry>
+      <geometry><box size="0.054 0.054 0.18"/></geometry>
       <material name="body"/>
     </visual>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.03"/></geometry>
+      <geometry><box size="0.06 0.06 0.06"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -190,7 +190,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0228" length="0.15"/></geometry>
+      <geometry><box size="0.0456 0.0456 0.15"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -275,12 +275,12 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.09" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.027" length="0.18"/></geometry>
+      <geometry><box size="0.054 0.054 0.18"/></geometry>
       <material name="body"/>
     </visual>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.03"/></geometry>
+      <geometry><box size="0.06 0.06 0.06"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -296,7 +296,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0228" length="0.15"/></geometry>
+      <geometry><box size="0.0456 0.0456 0.15"/></geometry>
       <material name="body"/>
     </visual>
     <collision>
@@ -367,7 +367,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.042" length="0.24"/></geometry>
+      <geometry><box size="0.084 0.084 0.24"/></geometry>
       <material name="body"/>
     </visual>
   </link>
@@ -379,7 +379,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.126" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="0.252"/></geometry>
+      <geometry><box size="0.06 0.06 0.252"/></geometry>
       <material name="body"/>
     </visual>
   </link>
@@ -403,7 +403,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.042" length="0.24"/></geometry>
+      <geometry><box size="0.084 0.084 0.24"/></geometry>
       <material name="body"/>
     </visual>
   </link>
@@ -415,7 +415,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.126" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="0.252"/></geometry>
+      <geometry><box size="0.06 0.06 0.252"/></geometry>
       <material name="body"/>
     </visual>
   </link>

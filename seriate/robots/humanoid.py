@@ -16,6 +16,7 @@ Frames (see docs/robots.md):
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -146,6 +147,22 @@ _MIRRORED = ("shoulder_roll",)  # joints whose range flips sign on the right sid
 _DAMPING_PER_EFFORT = 0.01  # [s/rad]: joint damping = this x effort limit
 
 
+def drawn(shape: Shape) -> Shape:
+    """The visual of a limb, neck, shoulder or eye shape: its bounding box.
+
+    PyBullet's TinyRenderer (the child's eyes) draws a cylinder as a finely tessellated hull and
+    a sphere as a detailed mesh, each ~5 times the cost of a box even out of view; boxes make the
+    two robots about a sixth cheaper to render (benchmarks/README.md, episode_bench). The head
+    stays a sphere (drawn apart). Collision shapes and inertias keep the true primitives."""
+    if shape.kind == "cylinder":
+        r, length = shape.size
+        return dataclasses.replace(shape, kind="box", size=(2 * r, 2 * r, length))
+    if shape.kind == "sphere":
+        r = shape.size[0]
+        return dataclasses.replace(shape, kind="box", size=(2 * r, 2 * r, 2 * r))
+    return shape
+
+
 def _sphere_link(name: str, mass: float, radius: float) -> Link:
     """An intermediate link between two joint axes: no geometry, a small solid inertia."""
     return Link(name, solid(mass, Shape("sphere", (radius,))), material="body", rgba=BODY_RGBA)
@@ -167,9 +184,11 @@ class _Builder:
     def P(self, *xyz: float) -> tuple[float, float, float]:
         return (self.L(xyz[0]), self.L(xyz[1]), self.L(xyz[2]))
 
-    def link(self, name, mass, main: Shape, visuals=(), collide=True, rgba=BODY_RGBA, mat="body"):
-        """A link whose inertia is that of the solid ``main`` shape."""
-        vis = [main, *visuals]
+    def link(self, name, mass, main: Shape, visuals=(), collide=True, rgba=BODY_RGBA, mat="body",
+             round_main=False):
+        """A link whose inertia is that of the solid ``main`` shape; visuals drawn as boxes
+        (:func:`drawn`), ``main`` as it is when ``round_main``."""
+        vis = [main if round_main else drawn(main), *map(drawn, visuals)]
         col = [main] if collide else []
         self.links.append(Link(name, solid(mass, main), vis, col, rgba, mat))
 
@@ -214,7 +233,7 @@ def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
     b.small("neck_pitch_link")
     head = Shape("sphere", (L(d.head_radius),), P(*d.head_centre))
     neck = Shape("cylinder", (L(0.045), L(0.08)), P(0, 0, 0.01))
-    b.link("head", M(d.m_head), head, visuals=[neck], rgba=SKIN_RGBA, mat="skin")
+    b.link("head", M(d.m_head), head, visuals=[neck], rgba=SKIN_RGBA, mat="skin", round_main=True)
     b.links[-1].collisions.append(neck)
     b.revolute("neck_yaw", "neck_yaw", "torso", "neck_yaw_link", P(0, 0, d.neck_height))
     b.revolute("neck_pitch", "neck_pitch", "neck_yaw_link", "neck_pitch_link", (0, 0, 0))
@@ -230,7 +249,8 @@ def build(scale: float = 1.0, name: str = "humanoid") -> Robot:
         ball = Shape("sphere", (r_eye,), (-r_eye - L(0.002), 0.0, 0.0))
         pupil = Shape("sphere", (0.4 * r_eye,), (-0.4 * r_eye - L(0.001), 0.0, 0.0),
                       material="pupil", rgba=PUPIL_RGBA)
-        b.links.append(Link(eye, solid(M(d.m_eye), ball), [ball, pupil], [], EYE_RGBA, "eye_white"))
+        b.links.append(Link(eye, solid(M(d.m_eye), ball), [drawn(ball), drawn(pupil)], [], EYE_RGBA,
+                             "eye_white"))
         xyz = P(d.eye_forward, sign * d.eye_half_spacing, d.eye_height)
         b.revolute(f"{side}_eye_pan", "eye_pan", "head", pan_link, xyz)
         b.revolute(f"{side}_eye_tilt", "eye_tilt", pan_link, eye, (0, 0, 0))

@@ -8,7 +8,7 @@ perception and retrieval) and IK + control (the rest: kinematic solvers, primiti
 states), and gives the process's CPU time (what the wall time would be on an idle core). Last
 line: one JSON object with ratio = wall time / simulated time, cpu_ratio, and target 0.2.
 
-    OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/episode_bench.py [--cups 5] [--seed 0]
+    OMP_NUM_THREADS=1 python benchmarks/episode_bench.py [--cups 5] [--seed 0] [--set camera.eyes=left]
 """
 
 from __future__ import annotations
@@ -27,6 +27,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--model", default="mcs", choices=("forward", "callback", "mcs"))
     ap.add_argument("--source", default="camera", choices=("camera", "ground_truth"))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a configuration override, e.g. camera.imitation_fps=30 (TOML value syntax)")
     args = ap.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         try:
@@ -38,7 +40,16 @@ def main(argv=None) -> int:
 
     import time
 
-    cfg = load_config(None, {"world.n_cups": args.cups, "camera.source": args.source})
+    import tomllib
+
+    overrides = {"world.n_cups": args.cups, "camera.source": args.source}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        try:
+            overrides[key.strip()] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:  # a bare word: a string
+            overrides[key.strip()] = value.strip()
+    cfg = load_config(None, overrides)
     cpu0 = time.process_time()
     res = run_episode(cfg, args.model, args.seed)
     cpu = time.process_time() - cpu0  # [s] this process's CPU time: the wall time on an idle core
@@ -49,9 +60,16 @@ def main(argv=None) -> int:
     print(f"episode: {args.cups} cups, seed {args.seed}, {args.model}, {args.source}: "
           f"{sim:.1f} s simulated (demonstration {res.demo_time:.1f} s, imitation {res.imitation_time:.1f} s)")
     print(f"outcome: {'complete seriation' if res.complete else 'not complete'}; {res.actions_text()}")
+    cam = cfg.camera
+    print(f"camera: {cam.width} x {cam.height}; demonstration {cam.fps:g} frames/s, eyes {cam.eyes}; "
+          f"imitation {cam.imitation_fps:g} frames/s, eyes {cam.imitation_eyes}")
     print(f"{'stage':<14}{'wall [s]':>10}{'share':>8}{'/ sim':>8}")
     for name, v in rows:
         print(f"{name:<14}{v:>10.2f}{v / t.total if t.total else 0:>8.2f}{v / sim if sim else 0:>8.3f}")
+    demo_wall, imit_wall = t.demonstration, t.total - t.demonstration
+    for name, w, s in (("demonstration", demo_wall, res.demo_time), ("imitation", imit_wall, res.imitation_time)):
+        print(f"{name:<14}{w:>10.2f}{w / t.total if t.total else 0:>8.2f}{w / s if s else 0:>8.3f}"
+              f"   ({s:.1f} s simulated)")
     ratio = t.total / sim if sim else float("inf")
     print(f"{'CPU time':<14}{cpu:>10.2f}{cpu / t.total if t.total else 0:>8.2f}{cpu / sim if sim else 0:>8.3f}"
           "   (wall exceeds CPU when the machine is shared)")
@@ -61,6 +79,10 @@ def main(argv=None) -> int:
                       "features_s": round(t.features, 3), "model_s": round(t.model, 3),
                       "ik_control_s": round(t.ik_and_control, 3), "cpu_s": round(cpu, 3),
                       "cpu_ratio": round(cpu / sim, 4) if sim else None, "complete": res.complete,
+                      "demo_s": round(res.demo_time, 3), "demo_wall_s": round(demo_wall, 3),
+                      "imitation_s": round(res.imitation_time, 3), "imitation_wall_s": round(imit_wall, 3),
+                      "fps": cam.fps, "eyes": cam.eyes, "imitation_fps": cam.imitation_fps,
+                      "imitation_eyes": cam.imitation_eyes, "load": round(os.getloadavg()[0], 2),
                       "ratio": round(ratio, 4), "target": 0.2}))
     return 0
 

@@ -6,13 +6,17 @@
    goes to the child's learner (``imitation.learning``). Only frames reach the child.
 2. Imitation: the cups are handed to the child (``imitation.layout``: the demonstration's array
    turned towards it, or a new scrambled one with ``rescramble``) in a fresh world; the child's
-   camera feeds its perception, retrieval (``model.retrieval``, the chosen model) ticks on every
-   frame and its commands are executed by the child's arm (``imitation.act``).
+   camera (``camera.imitation_fps``, ``camera.imitation_eyes``: 10 frames/s, one eye; it decides
+   only at decision points) feeds its perception, retrieval (``model.retrieval``, the chosen
+   model) ticks on every frame and its commands are executed by the child's arm (``imitation.act``).
 3. Judging, from the simulator's world state (never shown to the child): the combining acts and
    their methods and criteria (``analysis``), and whether all cups ended nested in the
    demonstrated order.
 
-``run_episode`` returns an :class:`EpisodeResult`; ``row()`` is its line of the experiment CSV.
+``run_episode`` returns an :class:`EpisodeResult`; ``row()`` is its line of the experiment CSV,
+``child_record`` its deterministic record; ``write_outputs`` writes episode.json, the child's
+motor_targets.json, Figures 3, 4, the Figure 5 analogue and the camera animation (``seriate
+demo``, ``seriate experiment --figures``).
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from .imitation.config import MODELS, ImitationConfig, RetrievalConfig
 CHILD_LEFT_SIGN = -1.0  # the child faces -X: its left hand is on world -Y
 SETTLE_TIME = 0.5  # [s] the child looks at its cups before it acts
 LOOK_TIME = 3.0  # [s] the longest the child looks for its cups before it gives up
-IMAGE_EVERY = 3  # keep one camera image in this many frames for the animation
+ANIMATION_FPS = 10.0  # [frames/s] of simulated time kept from the child's camera for the animation
 
 
 @dataclass
@@ -43,6 +47,7 @@ class Timings:
     features: float = 0.0
     model: float = 0.0
     total: float = 0.0
+    demonstration: float = 0.0  # the demonstration phase's share of ``total``
 
     @property
     def ik_and_control(self) -> float:
@@ -71,13 +76,14 @@ class EpisodeResult:
     frames: list = field(default_factory=list)  # (t, FeatureFrame) of the imitation, if kept
     error: str = ""
     lost_frames: int = 0  # frames the camera refused to render (eye clearance probe)
-    images: list = field(default_factory=list)  # the child's left-eye images (every IMAGE_EVERY-th frame)
+    images: list = field(default_factory=list)  # the child's first eye's images at ~ANIMATION_FPS
     _frame_count: int = 0
     vision_errors: list = field(default_factory=list)
     # the child's combining acts as motor targets in object coordinates, world frame [m], in the
     # format of the demonstration's motor_targets.json (docs/demo_log.md), for `seriate run`;
     # read off the world state for the record only, never fed back to the child
     motor_targets: list = field(default_factory=list)
+    watched: object = None  # Watched: the demonstration and what was learned (None: from a stream)
 
     @property
     def simulated_time(self) -> float:
@@ -96,13 +102,7 @@ class EpisodeResult:
         return "; ".join(steps)
 
     def structure_text(self) -> str:
-        if self.final is None:
-            return ""
-
-        def tree(t):
-            inner = ", ".join(tree(c) for c in t["children"])
-            return t["cup"] + (f"[{inner}]" if inner else "")
-        return " ".join(tree(t) for t in self.final.forest())
+        return describe_forest(self.final.forest()) if self.final is not None else ""
 
     def row(self) -> dict:
         r = {"model": self.model, "seed": self.seed, "n_cups": self.n_cups, "rescramble": self.rescramble,
@@ -111,6 +111,14 @@ class EpisodeResult:
              "error": self.error}
         r.update(self.counts.as_row())
         return r
+
+
+def describe_forest(forest: list[dict]) -> str:
+    """A nesting forest (``WorldState.forest()``) in one line, e.g. "cup2[cup1[cup0]] cup3"."""
+    def tree(t: dict) -> str:
+        inner = ", ".join(tree(c) for c in t["children"])
+        return t["cup"] + (f"[{inner}]" if inner else "")
+    return " ".join(tree(t) for t in forest)
 
 
 def _timed(obj, name: str, timings: Timings, slot: str) -> None:
@@ -126,8 +134,7 @@ def _timed(obj, name: str, timings: Timings, slot: str) -> None:
     setattr(obj, name, wrapper)
 
 
-def _instrument(scene, source, timings: Timings) -> None:
-    _timed(scene, "step", timings, "physics")
+def _instrument(source, timings: Timings) -> None:
     if hasattr(source, "render") and hasattr(source, "extract"):
         _timed(source, "render", timings, "rendering")
         _timed(source, "extract", timings, "features")
@@ -141,52 +148,81 @@ def sections(cfg) -> tuple[RetrievalConfig, ImitationConfig]:
     return r, i
 
 
-def demonstrate_and_learn(cfg, seed: int, timings: Timings, record_stream: str | None = None):
-    """Phase 1: the caretaker demonstrates in a world from ``seed``; the child learns from frames.
+def imitation_camera(camera):
+    """The child's camera while it imitates: ``camera.imitation_fps`` and ``camera.imitation_eyes``
+    (it decides only at decision points; the demonstration is watched at ``camera.fps``)."""
+    return dataclasses.replace(camera, fps=camera.imitation_fps, eyes=camera.imitation_eyes)
 
-    Returns (Learned, demonstration result, initial cup centres (n, 2) [m])."""
+
+@dataclass
+class Watched:
+    """Phase 1: the demonstration and what the child learned from watching it."""
+
+    learned: object  # imitation.learning.Learned; None when nobody watched
+    demo: object  # world.demonstration.DemoResult
+    xy: np.ndarray  # (n, 2) [m] the cups' initial centres
+    initial: object  # WorldState before the demonstration
+    log: object = None  # world.log.DemoLog, when kept
+    frames: int = 0  # FeatureFrames the child saw
+
+
+def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = None, watch: bool = True,
+                keep_log: bool = False, gui: bool = False) -> Watched:
+    """Phase 1: the caretaker demonstrates ``cfg.demo.strategy`` in a world from ``seed``; the
+    child (``watch``) learns from the frames of its source. ``keep_log``: record the
+    demonstration's DemoLog (docs/demo_log.md)."""
     from .imitation.learning import ChildLearner
     from .vision import source_from_scene
     from .vision.stream import StreamRecorder
     from .world.demonstration import plan_demonstration, run_demonstration
+    from .world.log import DemoLog
     from .world.scene import build_scene
     from .world.state import world_state
 
     retrieval, _ = sections(cfg)
     world = dataclasses.replace(cfg.world, seed=seed)
-    scene = build_scene(world)
+    scene = build_scene(world, gui=gui)
+    learner, frames = None, [0]
     try:
-        source = source_from_scene(scene, cfg.camera, scene.dt)
-        _instrument(scene, source, timings)
-        learner = ChildLearner(cfg.model)
-        recorder = StreamRecorder({"seed": seed}) if record_stream else None
+        _timed(scene, "step", timings, "physics")
+        log = DemoLog(scene) if keep_log else None
+        on_step = None
+        if watch:
+            source = source_from_scene(scene, cfg.camera, scene.dt)
+            _instrument(source, timings)
+            learner = ChildLearner(cfg.model)
+            recorder = StreamRecorder({"seed": seed}) if record_stream else None
 
-        def on_step(sc) -> None:
-            frame = source.poll(sc.time)
-            if frame is None:
-                return
-            t0 = time.perf_counter()
-            learner.step(frame)
-            timings.model += time.perf_counter() - t0
-            if recorder is not None:
-                recorder.add(frame)
+            def on_step(sc) -> None:
+                frame = source.poll(sc.time)
+                if frame is None:
+                    return
+                frames[0] += 1
+                t0 = time.perf_counter()
+                learner.step(frame)
+                timings.model += time.perf_counter() - t0
+                if recorder is not None:
+                    recorder.add(frame)
 
         initial = world_state(scene)
         xy = np.array([initial.cups[c.name].position[:2] for c in sorted(scene.cups, key=lambda c: c.index)])
         plan = plan_demonstration(cfg.demo.strategy, initial, cfg.demo)
-        demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step)
-        t0 = time.perf_counter()
-        learned = learner.result(retrieval)
-        timings.model += time.perf_counter() - t0
-        if recorder is not None:
-            recorder.save(record_stream)
+        demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step, log=log)
+        learned = None
+        if learner is not None:
+            t0 = time.perf_counter()
+            learned = learner.result(retrieval)
+            timings.model += time.perf_counter() - t0
+            if recorder is not None:
+                recorder.save(record_stream)
     finally:
         scene.close()
-    return learned, demo, xy
+    return Watched(learned, demo, xy, initial, log, frames[0])
 
 
 def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble: bool,
-            timings: Timings, keep_frames: bool = False, keep_images: bool = False) -> EpisodeResult:
+            timings: Timings, keep_frames: bool = False, keep_images: bool = False,
+            gui: bool = False) -> EpisodeResult:
     """Phase 2: the child imitates what it learned in a fresh world with the cups in its reach."""
     from .imitation.act import Executor
     from .imitation.layout import child_layout
@@ -200,12 +236,15 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
     rcfg, icfg = sections(cfg)
     world = dataclasses.replace(cfg.world, seed=seed, motor_gain=icfg.motor_gain)
     xy = child_layout(world, icfg, demo_xy, rescramble, seed)
-    scene = build_scene(world, cup_positions=xy)
+    scene = build_scene(world, gui=gui, cup_positions=xy)
     res = EpisodeResult(model, seed, world.n_cups, rescramble, True, learned)
     t_start = scene.time
     try:
-        source = source_from_scene(scene, cfg.camera, scene.dt)
-        _instrument(scene, source, timings)
+        camera = imitation_camera(cfg.camera)
+        source = source_from_scene(scene, camera, scene.dt)
+        _timed(scene, "step", timings, "physics")
+        _instrument(source, timings)
+        image_every = max(1, int(round(camera.fps / ANIMATION_FPS)))
         perception = Perception(learned.memory, cfg.model, learned.structure.weights, cfg.camera.max_size,
                                 cfg.camera.workspace_min, cfg.camera.workspace_max)
         retrieval = Retrieval(learned.goals, learned.memory.cups(), model, rcfg, seed)
@@ -236,7 +275,7 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
             if keep_images:
                 res._frame_count += 1
                 shots = getattr(source, "last_images", None)
-                if shots and res._frame_count % IMAGE_EVERY == 0:
+                if shots and res._frame_count % image_every == 0:
                     res.images.append(shots[0].rgb.copy())
 
         executor = Executor(scene, icfg, cfg.control, [on_step])
@@ -304,70 +343,114 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
 def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool = False,
                 keep_frames: bool = False, record_stream: str | None = None,
                 cache: dict | None = None, stream: str | None = None,
-                keep_images: bool = False) -> EpisodeResult:
+                keep_images: bool = False, keep_log: bool = False, gui: bool = False) -> EpisodeResult:
     """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``.
 
     cache: a dict in which the demonstration phase of this seed is kept (and found), so that
     several models imitate the same demonstration; its timings then count once.
     stream: a recorded FeatureFrame stream (``seriate.vision.stream``) to learn from instead of
-    watching a live demonstration (DataFileError if it is missing or truncated)."""
+    watching a live demonstration (DataFileError if it is missing or truncated).
+    keep_log: keep the demonstration's DemoLog (``res.watched.log``); gui: PyBullet's GUI."""
     rcfg, _ = sections(cfg)
     model = model or rcfg.model
     if model not in MODELS:
         raise ConfigError(f"unknown retrieval model {model!r}: allowed {', '.join(MODELS)}")
     timings = Timings()
     wall0 = time.perf_counter()
+    watched = None
     if stream is not None:  # learn from a recorded FeatureFrame stream; the cups come rescrambled
         from .imitation.learning import learn_from_stream
 
-        learned, demo, xy = learn_from_stream(stream, cfg.model, rcfg), None, None
+        learned, xy = learn_from_stream(stream, cfg.model, rcfg), None
         rescramble = True
-    elif cache is not None and cache.get("learned_seed") == seed:
-        learned, demo, xy = cache["learned"]
     else:
-        learned, demo, xy = demonstrate_and_learn(cfg, seed, timings, record_stream)
-        if cache is not None:
-            cache["learned_seed"], cache["learned"] = seed, (learned, demo, xy)
-    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames, keep_images)
-    res.demo_ok = bool(demo.outcome.matches) if demo is not None else True
-    res.demo_time = float(demo.duration) if demo is not None else 0.0
+        if cache is not None and cache.get("learned_seed") == seed:
+            watched = cache["watched"]
+        else:
+            watched = demonstrate(cfg, seed, timings, record_stream, keep_log=keep_log, gui=gui)
+            timings.demonstration = time.perf_counter() - wall0
+            if cache is not None:
+                cache["learned_seed"], cache["watched"] = seed, watched
+        learned, xy = watched.learned, watched.xy
+    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames, keep_images, gui)
+    res.watched = watched
+    res.demo_ok = bool(watched.demo.outcome.matches) if watched is not None else True
+    res.demo_time = float(watched.demo.duration) if watched is not None else 0.0
     timings.total = time.perf_counter() - wall0
     res.timings = timings
     return res
 
 
-def write_outputs(res: EpisodeResult, folder) -> list:
-    """Into ``folder``: episode.json (actions, structure, acts, outcome), motor_targets.json (the
-    child's combining acts, for ``seriate run``), Figures 3 and 4 of what the child learned, the
-    Figure 5 analogue (fig5_timeline.png) and child_camera.gif."""
+def same_structure(a, b) -> bool:
+    """Do world states ``a`` and ``b`` show the same nesting forest (each cup's parent and relation)?"""
+    return all(a.parent.get(c) == b.parent.get(c) and a.relation.get(c) == b.relation.get(c) for c in a.cups)
+
+
+def child_record(res: EpisodeResult) -> dict:
+    """The child's part of an episode, deterministic (no wall times): what it learned, what it
+    did in the paper's wording, the combining acts, the structure it built and the outcome."""
+    demo = res.watched.demo if res.watched is not None else None
+    return {
+        "model": res.model, "seed": res.seed, "n_cups": res.n_cups, "rescramble": res.rescramble,
+        "frames_watched": res.watched.frames if res.watched is not None else None,
+        "goals": [g.describe() for g in res.learned.goals],
+        "actions": res.actions_text(),
+        "commands": [{"t": round(c.t, 3), "words": c.words(), "ok": ok, "primitives": p}
+                     for c, ok, p in res.commands],
+        "acts": [{"method": a.method, "unit": list(a.unit), "recipient": a.recipient,
+                  "relation": a.relation, "criteria": a.criteria} for a in res.acts],
+        "counts": res.counts.as_row(),
+        "structure": res.structure_text(),
+        "complete": res.complete,
+        "same_structure_as_demonstration": (same_structure(res.final, demo.final)
+                                            if demo is not None and res.final is not None else None),
+        "final_state": res.final.to_dict() if res.final is not None else None,
+        "imitation_time": round(res.imitation_time, 6),
+        "lost_frames": res.lost_frames,
+        "error": res.error,
+    }
+
+
+EPISODE_FILE = "episode.json"
+MOTOR_TARGETS_FILE = "motor_targets.json"
+
+
+def write_outputs(res: EpisodeResult, folder, figures: bool = True) -> list:
+    """Into ``folder``: episode.json (``child_record`` plus the wall times by stage),
+    motor_targets.json (the child's combining acts, for ``seriate run``) and, with ``figures``
+    (matplotlib), Figures 3 and 4 of what the child learned, the Figure 5 analogue
+    (fig5_timeline.png) and child_camera.gif."""
     import json
     from pathlib import Path
 
     from .errors import SeriateError
-    from .imitation.figures import camera_animation, timeline_figure
-    from .model.figures import write_figures
 
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        out = [folder / "episode.json"]
+        out = [folder / EPISODE_FILE]
         out[0].write_text(json.dumps({
-            **res.row(),
-            "goals": [g.describe() for g in res.learned.goals],
-            "commands": [{"t": round(c.t, 3), "words": c.words(), "ok": ok, "primitives": p}
-                         for c, ok, p in res.commands],
-            "acts": [{"method": a.method, "unit": list(a.unit), "recipient": a.recipient,
-                      "relation": a.relation, "criteria": a.criteria} for a in res.acts],
-            "final_state": res.final.to_dict() if res.final is not None else None,
-            "demo_time": res.demo_time, "imitation_time": res.imitation_time,
+            **child_record(res), "demo_time": res.demo_time, "wall_time": round(res.timings.total, 3),
             "timings": {**res.timings.__dict__, "ik_and_control": res.timings.ik_and_control},
-            "lost_frames": res.lost_frames,
         }, indent=1) + "\n")
-        out.append(folder / "motor_targets.json")
+        out.append(folder / MOTOR_TARGETS_FILE)
         out[-1].write_text(json.dumps(res.motor_targets, indent=1) + "\n")
     except OSError as exc:
         raise SeriateError(f"cannot write {str(folder)!r}: {exc.strerror}") from None
-    out += write_figures(res.learned.structure, folder)
+    if figures:
+        out += write_figures(res, folder)
+    return out
+
+
+def write_figures(res: EpisodeResult, folder) -> list:
+    """Figures 3 and 4 (``model.figures``), fig5_timeline.png and child_camera.gif into ``folder``."""
+    from pathlib import Path
+
+    from .imitation.figures import camera_animation, timeline_figure
+    from .model.figures import write_figures as model_figures
+
+    folder = Path(folder)
+    out = model_figures(res.learned.structure, folder)
     if res.retrieval_log:
         out.append(timeline_figure(res.retrieval_log, res.learned.goals, folder / "fig5_timeline.png",
                                    f"{res.model}, {res.n_cups} cups, seed {res.seed}: {res.actions_text()}"[:160]))

@@ -12,6 +12,8 @@ import pytest
 from seriate.paths import urdf_dir
 
 FILES = ("summary.json", "demo_log.npz", "events.json", "motor_targets.json")
+CHILD_FILES = ("demo_motor_targets.json", "episode.json", "fig3_attention.png", "fig4_structure.png",
+               "fig5_timeline.png")
 
 
 def seriate(*args, env=None, cwd=None):
@@ -22,33 +24,60 @@ def seriate(*args, env=None, cwd=None):
                           env=e, cwd=cwd, timeout=300)
 
 
-def test_demo_writes_the_run_folder(tmp_path):
-    r = seriate("demo", "--cups", "3", "--strategy", "pairing", "--seed", "4", "--out", str(tmp_path / "a"))
+def test_demo_is_the_whole_episode(tmp_path):
+    """Caretaker, child watching (ground truth here: the camera is test_episode's), child imitating;
+    the run folder holds the demonstration's files, the child's, the figures; `seriate run` plays it."""
+    from seriate.cli import main
+
+    out = tmp_path / "a"
+    r = seriate("demo", "--cups", "3", "--source", "ground_truth", "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert "run folder:" in r.stdout and "matches" in r.stdout
-    for f in FILES:
-        assert (tmp_path / "a" / f).is_file()
-    s = json.loads((tmp_path / "a" / "summary.json").read_text())
-    assert s["config"]["world"]["n_cups"] == 3 and s["config"]["demo"]["strategy"] == "pairing"
-    assert s["outcome"]["matches"] is True
+    assert "demonstration: matches" in r.stdout and "run folder:" in r.stdout
+    assert ("the child imitates (mcs, cups handed back as the demonstration began): shape the hand, grasp cup 1, "
+            "carry cup 1 to cup 2; shape the hand, grasp cup 2, carry cup 2 to cup 3") in r.stdout, r.stdout
+    assert "child's structure: cup2[cup1[cup0]] (complete seriation" in r.stdout
+    for f in FILES + CHILD_FILES:
+        assert (out / f).is_file(), f
+    s = json.loads((out / "summary.json").read_text())
+    assert s["outcome"]["matches"] is True and s["config"]["retrieval"]["model"] == "mcs"
     assert set(s["final_state"]["cups"]) == {"cup0", "cup1", "cup2"}
     assert s["final_state"]["forest"] == s["outcome"]["structure"]
+    child = s["child"]
+    assert child["goals"] == ["cup0 into cup1", "cup0+cup1 into cup2"]
+    assert child["complete"] and child["same_structure_as_demonstration"] and child["structure"] == "cup2[cup1[cup0]]"
+    assert [a["method"] for a in child["acts"]] == ["pairing", "subassembly"]
+    assert child["final_state"]["forest"][0]["cup"] == "cup2" and child["frames_watched"] > 100
+    assert set(s["files"]) == {p.name for p in out.iterdir()}
+    child_moves = json.loads((out / "motor_targets.json").read_text())
+    demo_moves = json.loads((out / "demo_motor_targets.json").read_text())
+    assert [(m["target"], m["recipient"]) for m in child_moves] == [("cup0", "cup1"), ("cup1", "cup2")]
+    assert [(m["target"], m["recipient"]) for m in demo_moves] == [("cup0", "cup1"), ("cup1", "cup2")]
+    assert child_moves != demo_moves  # the child's cups stood where it was handed them
+    assert main(["run", "--robot", "robota", "--port", "emulator", "--from", str(out)]) == 0
+    assert json.loads((out / "robota_run.json").read_text())["reached"] == 12
 
 
 def test_same_seed_gives_bit_identical_logs(tmp_path):
     for d in ("a", "b"):
-        r = seriate("demo", "--cups", "3", "--strategy", "seriation", "--seed", "5", "--out", str(tmp_path / d))
+        r = seriate("demo", "--cups", "3", "--strategy", "pairing", "--seed", "4", "--source", "ground_truth",
+                    "--model", "callback", "--rescramble", "--out", str(tmp_path / d))
         assert r.returncode == 0, r.stderr
-    for f in FILES:
+        assert "demonstration: matches" in r.stdout and "(callback, cups handed back in a new scrambled array)" in r.stdout
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert s["outcome"]["strategy"] == "pairing" and s["child"]["rescramble"] and s["child"]["model"] == "callback"
+    for f in FILES + ("demo_motor_targets.json",):
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
 
 
-def test_default_run_folder_and_gui_without_display(tmp_path):
-    r = seriate("demo", "--cups", "2", "--gui", cwd=tmp_path)
+def test_caretaker_alone_default_run_folder_and_gui_without_display(tmp_path):
+    r = seriate("demo", "--cups", "2", "--gui", "--no-imitation", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "no display" in r.stdout
+    assert "no display" in r.stdout and "child" not in r.stdout
     (folder,) = (tmp_path / "runs").iterdir()
-    assert (folder / "summary.json").is_file()
+    s = json.loads((folder / "summary.json").read_text())
+    assert s["child"] is None and s["outcome"]["matches"]
+    assert sorted(p.name for p in folder.iterdir()) == sorted(FILES + ("demo_motor_targets.json",))
+    assert (folder / "motor_targets.json").read_bytes() == (folder / "demo_motor_targets.json").read_bytes()
 
 
 def _broken_copy(tmp_path, what):
@@ -68,6 +97,7 @@ def _broken_copy(tmp_path, what):
         (("--cups", "0"), None, "n_cups"),
         (("--cups", "20"), None, "n_cups"),
         (("--strategy", "juggle"), None, "strategy"),
+        (("--model", "sideways"), None, "retrieval.model"),
         (("--layout", "circle"), None, "layout"),
         (("--cups", "8", "--config", "LAYOUT"), None, "do not fit"),
         ((), "missing", "does not exist"),

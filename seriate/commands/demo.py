@@ -1,9 +1,18 @@
-"""``seriate demo``: the caretaker demonstrates a nesting-cup strategy; write a run folder.
+"""``seriate demo``: the whole episode. The caretaker demonstrates a nesting-cup strategy, the
+child watches through its camera and learns, then imitates with its own arm; one run folder.
 
 The run folder (``runs/<timestamp>/`` unless ``--out``) receives ``summary.json`` (configuration,
-initial and final world state, the moves and the outcome), ``demo_log.npz`` and ``events.json``
-(docs/demo_log.md) and ``motor_targets.json`` (the moves as motor targets). Exit code 0 when
-the final world state shows the structure the strategy names, 1 when it does not, 2 on bad input.
+initial and final world state of the demonstration, its moves and outcome, and the child's part:
+what it learned, what it did, the structure it built), ``demo_log.npz`` and ``events.json`` (the
+demonstration), ``demo_motor_targets.json`` (the caretaker's moves as motor targets),
+``motor_targets.json`` (the child's combining acts, what ``seriate run`` plays on the Robota arm),
+``episode.json`` (the child's part with wall times by stage), Figures 3 and 4, the Figure 5
+analogue and the child's camera animation (docs/demo_log.md). ``--no-imitation``: the caretaker
+alone, as before the child took part (its moves are then ``motor_targets.json``).
+
+Exit code 0 when the demonstration's final world state shows the structure the strategy names,
+1 when it does not, 2 on bad input. The child's outcome is a result, not an error: it is
+printed and stored (``summary.json`` ``child.complete``).
 """
 
 from __future__ import annotations
@@ -14,19 +23,30 @@ import sys
 import time
 from pathlib import Path
 
-HELP = "the caretaker demonstrates a nesting-cup strategy (headless); writes a run folder"
+HELP = "the caretaker demonstrates, the child watches, learns and imitates (headless); writes a run folder"
 SUMMARY_FILE = "summary.json"
-MOTOR_TARGETS_FILE = "motor_targets.json"
+MOTOR_TARGETS_FILE = "motor_targets.json"  # the child's acts (the caretaker's with --no-imitation)
+DEMO_MOTOR_TARGETS_FILE = "demo_motor_targets.json"
 
 
 def add_arguments(parser) -> None:
     from ..control.config import ControlConfig
+    from ..imitation.config import MODELS
 
     parser.add_argument("--cups", type=int, default=None, metavar="N", help="number of cups, 2..8 (default 5)")
     parser.add_argument("--strategy", default=None,
                         help="seriation, pairing, pot or subassembly (default seriation)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the random layout (default 0)")
     parser.add_argument("--layout", default=None, help="random or standard (default random)")
+    parser.add_argument("--model", default=None,
+                        help=f"the child's retrieval model: {', '.join(MODELS)} (default mcs, the one that "
+                             "completes the task)")
+    parser.add_argument("--rescramble", action="store_true",
+                        help="hand the cups back to the child in a new scrambled array before it imitates")
+    parser.add_argument("--no-imitation", action="store_true",
+                        help="the caretaker's demonstration alone (no child watching or imitating)")
+    parser.add_argument("--source", default=None, choices=("camera", "ground_truth"),
+                        help="the child's frames: its eye cameras (default) or the labelled ground truth")
     parser.add_argument("--solver", default=None, help=f"kinematic solver: dls or qp (default {ControlConfig().solver})")
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR", help="run folder (default runs/<timestamp>/)")
@@ -48,41 +68,55 @@ def _write_json(path: Path, data) -> None:
     path.write_text(json.dumps(data, indent=1, sort_keys=False) + "\n")
 
 
+def _can_draw() -> bool:
+    try:
+        import matplotlib  # noqa: F401
+        import PIL  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
 
 def run(args) -> int:
     from ..config import load_config
+    from ..episode import Timings, child_record, demonstrate, describe_forest, run_episode, write_outputs
     from ..errors import SeriateError
-    from ..world.demonstration import motor_targets, plan_demonstration, run_demonstration
-    from ..world.log import EVENTS_FILE, LOG_FILE, DemoLog
-    from ..world.scene import build_scene
-    from ..world.state import world_state
+    from ..world.demonstration import motor_targets
+    from ..world.log import EVENTS_FILE, LOG_FILE
 
     cfg = load_config(args.config, {
         "world.n_cups": args.cups, "demo.strategy": args.strategy, "world.seed": args.seed,
-        "world.layout": args.layout, "control.solver": args.solver,
+        "world.layout": args.layout, "control.solver": args.solver, "retrieval.model": args.model,
+        "camera.source": args.source,
     })
     gui = bool(args.gui)
     if gui and not os.environ.get("DISPLAY"):
         print("seriate demo: no display (DISPLAY is not set); running headless")
         gui = False
+    imitation = not args.no_imitation
+    figures = imitation and _can_draw()
     folder = _run_folder(args.out)
     wall0 = time.perf_counter()
-    scene = build_scene(cfg.world, gui=gui)
-    try:
-        log = DemoLog(scene)
-        initial = world_state(scene)
-        plan = plan_demonstration(cfg.demo.strategy, initial, cfg.demo)
-        result = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, log=log)
-    finally:
-        scene.close()
+    if imitation:
+        res = run_episode(cfg, None, cfg.world.seed, rescramble=args.rescramble, keep_images=figures,
+                          keep_log=True, gui=gui)
+        watched = res.watched
+    else:
+        res, watched = None, demonstrate(cfg, cfg.world.seed, Timings(), watch=False, keep_log=True, gui=gui)
     wall = time.perf_counter() - wall0
+    result = watched.demo
+    files = [SUMMARY_FILE, LOG_FILE, EVENTS_FILE, DEMO_MOTOR_TARGETS_FILE, MOTOR_TARGETS_FILE]
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        log.save(folder)
-        _write_json(folder / MOTOR_TARGETS_FILE, motor_targets(result))
+        watched.log.save(folder)
+        _write_json(folder / DEMO_MOTOR_TARGETS_FILE, motor_targets(result))
+        if res is None:
+            _write_json(folder / MOTOR_TARGETS_FILE, motor_targets(result))
+        else:
+            files += [p.name for p in write_outputs(res, folder, figures) if p.name not in files]
         _write_json(folder / SUMMARY_FILE, {
             "config": cfg.to_dict(),
-            "initial_state": initial.to_dict(),
+            "initial_state": watched.initial.to_dict(),
             "final_state": result.final.to_dict(),
             "moves": [
                 {"target": m.move.target, "recipient": m.move.recipient, "hand": m.move.hand, "ok": m.ok,
@@ -92,23 +126,35 @@ def run(args) -> int:
             "outcome": {"strategy": result.outcome.strategy, "matches": result.outcome.matches,
                         "reason": result.outcome.reason, "structure": result.outcome.forest},
             "simulated_time": round(result.duration, 6),
-            "files": [SUMMARY_FILE, LOG_FILE, EVENTS_FILE, MOTOR_TARGETS_FILE],
+            "child": child_record(res) if res is not None else None,
+            "files": files,
         })
     except OSError as exc:
         raise SeriateError(f"cannot write the run folder {str(folder)!r}: {exc.strerror}") from None
     w, o = cfg.world, result.outcome
     ok_moves = sum(m.ok for m in result.moves)
-    print(f"{o.strategy} with {w.n_cups} cups ({w.layout} layout, seed {w.seed}): "
-          f"{ok_moves}/{len(result.moves)} moves done, {result.duration:.1f} s simulated in {wall:.1f} s")
-    print(f"outcome: {'matches' if o.matches else 'does NOT match'} the strategy: {o.reason}")
-    print(f"final structure: {_describe(o.forest)}")
+    print(f"{o.strategy} with {w.n_cups} cups ({w.layout} layout, seed {w.seed}): the caretaker did "
+          f"{ok_moves}/{len(result.moves)} moves in {result.duration:.1f} s simulated")
+    print(f"demonstration: {'matches' if o.matches else 'does NOT match'} the strategy: {o.reason}")
+    print(f"caretaker's structure: {describe_forest(o.forest)}")
+    if res is not None:
+        _print_child(res, cfg)
+        if not figures:
+            print("figures: not drawn (they need matplotlib: pip install -e '.[plots]')")
+    sim = result.duration + (res.imitation_time if res is not None else 0.0)
+    print(f"{sim:.1f} s simulated in {wall:.1f} s")
     print(f"run folder: {folder}")
     sys.stdout.flush()
     return 0 if o.matches else 1
 
 
-def _describe(forest: list[dict]) -> str:
-    def tree(t: dict) -> str:
-        inner = ", ".join(tree(c) for c in t["children"])
-        return t["cup"] + (f"[{inner}]" if inner else "")
-    return " ".join(tree(t) for t in forest)
+def _print_child(res, cfg) -> None:
+    learned = res.learned
+    src = "its eye cameras" if cfg.camera.source == "camera" else "the ground-truth source"
+    print(f"the child watched through {src} ({res.watched.frames} frames) and learned "
+          f"{len(learned.structure)} cell assemblies; goals: {'; '.join(g.describe() for g in learned.goals) or 'none'}")
+    how = "in a new scrambled array" if res.rescramble else "as the demonstration began"
+    print(f"the child imitates ({res.model}, cups handed back {how}): {res.actions_text() or 'no action'}")
+    verdict = "complete seriation" if res.complete else "not a complete seriation"
+    print(f"child's structure: {res.structure_text()} ({verdict}; {res.imitation_time:.1f} s simulated)"
+          + (f"; {res.error}" if res.error else ""))

@@ -21,6 +21,14 @@ class CameraConfig:
     fov: float = param(60.0, lo=10.0, hi=150.0, unit="deg", doc="vertical field of view")
     source: str = param("camera", choices=("camera", "ground_truth"), doc="where FeatureFrames come from")
     eyes: str = param("both", choices=("both", "left", "right"), doc="which of the child's eyes render")
+    imitation_fps: float = param(
+        10.0, lo=0.0, lo_open=True, hi=240.0, unit="Hz",
+        doc="frames per second of simulated time while the child imitates (it decides at decision points; "
+            "tracking and the animation need ~10)",
+    )
+    imitation_eyes: str = param(
+        "left", choices=("both", "left", "right"), doc="which of the child's eyes render while it imitates",
+    )
     near: float = param(0.01, lo=1e-3, hi=0.5, unit="m", doc="near clipping plane")
     far: float = param(4.0, lo=0.5, hi=50.0, unit="m", doc="far clipping plane")
     near_clearance: float = param(

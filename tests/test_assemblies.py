@@ -152,13 +152,85 @@ def test_grasp_forms_a_subnetwork_and_nesting_keeps_the_hidden_cup_in_it():
     r = rec.step(frame(0.0, cup0, hand))
     assert len(set(r.net.tolist())) == 3
     r = rec.step(frame(0.1, cup0, (0.0, 0.35, 0.8)))  # the hand reaches the cup
+    assert r.net[0] != r.net[2] and not r.events[0] & EV_CONTACT  # not yet: seen there for contact_time
+    r = rec.step(frame(0.1 + RecognitionConfig().contact_time, cup0, (0.0, 0.35, 0.8)))
     assert r.net[0] == r.net[2] != r.net[1] and r.events[0] & EV_CONTACT
-    r = rec.step(frame(0.2, (0.3, 0.3, 0.82), (0.3, 0.35, 0.84)))  # carried into cup1
-    r = rec.step(frame(0.3, (0.3, 0.3, 0.8), (0.3, 0.35, 0.84), visible0=False))  # cup0 vanishes
+    r = rec.step(frame(0.4, (0.3, 0.3, 0.82), (0.3, 0.35, 0.84)))  # carried into cup1
+    r = rec.step(frame(0.5, (0.3, 0.3, 0.8), (0.3, 0.35, 0.84), visible0=False))  # cup0 vanishes
     assert r.inside[0] == 1 and r.events[1] & EV_DISAPPEAR
-    r = rec.step(frame(0.4, (0.3, 0.3, 0.8), (0.3, 0.6, 0.95), visible0=False))  # the hand leaves
+    r = rec.step(frame(0.6, (0.3, 0.3, 0.8), (0.3, 0.6, 0.95), visible0=False))  # the hand leaves
     assert r.net[0] == r.net[1] != r.net[2]  # the nested cup stays with its container
     assert np.allclose(r.position[0], r.position[1])
+
+
+def _hands_and_cups(kinds_positions, t, seen=None):
+    seen = seen or [True] * len(kinds_positions)
+    return scene_frame(t, [dict(id=f"o{k}", kind=kind, position=p, visible=v)
+                           for k, ((kind, p), v) in enumerate(zip(kinds_positions, seen))])
+
+
+def test_a_hand_swinging_past_a_cup_does_not_meet_it():
+    cfg = RecognitionConfig()
+    rec = ObjectRecognition(cfg, ("cup", "hand"))
+    cup = (0.0, 0.3, 0.78)
+    rec.step(_hands_and_cups([("cup", cup), ("hand", (0.0, 0.5, 0.9))], 0.0))
+    dt = 1 / 30
+    brief = int(cfg.contact_time / dt)  # within the radius for less than contact_time, then away
+    for k in range(1, brief):
+        r = rec.step(_hands_and_cups([("cup", cup), ("hand", (0.0, 0.34, 0.82))], k * dt))
+        assert r.net[0] != r.net[1] and r.events[0] == 0
+    r = rec.step(_hands_and_cups([("cup", cup), ("hand", (0.0, 0.5, 0.9))], brief * dt))
+    assert r.net[0] != r.net[1] and r.events[0] == 0
+    for k in range(brief + 1, 3 * brief + 2):  # the hand that stays meets the cup
+        r = rec.step(_hands_and_cups([("cup", cup), ("hand", (0.0, 0.34, 0.82))], k * dt))
+    assert r.net[0] == r.net[1]
+
+
+def test_a_hand_last_seen_by_a_cup_does_not_meet_it():
+    """An occluded hand's kept position is no evidence of contact."""
+    rec = ObjectRecognition(RecognitionConfig(vanish_time=1.0), ("cup", "hand"))
+    cup, by_cup = ("cup", (0.0, 0.3, 0.78)), ("hand", (0.0, 0.34, 0.82))
+    rec.step(_hands_and_cups([cup, ("hand", (0.0, 0.5, 0.9))], 0.0))
+    rec.step(_hands_and_cups([cup, by_cup], 1 / 30))  # seen there once, then occluded
+    for k in range(2, 20):
+        r = rec.step(_hands_and_cups([cup, by_cup], k / 30, seen=[True, False]))
+        assert r.visible[1] and r.net[0] != r.net[1]
+
+
+def test_one_hand_holds_a_stack_and_hands_do_not_hold_hands():
+    """The idle hand resting by the cup the acting hand holds stays out of its subnetwork."""
+    rec = ObjectRecognition(RecognitionConfig(), ("cup", "hand", "hand"))
+    cup, acting = (0.0, 0.3, 0.78), (0.0, 0.34, 0.82)
+    away = (0.3, 0.6, 0.9)
+    t = 0.0
+    for _ in range(10):  # the acting hand grasps the cup
+        r = rec.step(_hands_and_cups([("cup", cup), ("hand", acting), ("hand", away)], t))
+        t += 1 / 30
+    assert r.net[0] == r.net[1] != r.net[2]
+    idle = (0.04, 0.3, 0.79)  # 4 cm from the cup: nearer than the acting hand (5.7 cm)
+    for _ in range(20):
+        r = rec.step(_hands_and_cups([("cup", cup), ("hand", acting), ("hand", idle)], t))
+        t += 1 / 30
+    assert r.net[0] == r.net[1] != r.net[2]
+    rec = ObjectRecognition(RecognitionConfig(), ("cup", "hand", "hand"))
+    for k in range(20):  # two hands side by side, far from the cup
+        r = rec.step(_hands_and_cups([("cup", cup), ("hand", away), ("hand", (0.33, 0.6, 0.9))], k / 30))
+    assert len(set(r.net.tolist())) == 3
+
+
+def test_a_carried_cup_hidden_by_the_arm_moves_with_the_hand():
+    rec = ObjectRecognition(RecognitionConfig(vanish_time=0.4), ("cup", "hand"))
+    t = 0.0
+    for _ in range(10):
+        r = rec.step(_hands_and_cups([("cup", (0.0, 0.3, 0.78)), ("hand", (0.0, 0.34, 0.82))], t))
+        t += 1 / 30
+    assert r.net[0] == r.net[1]
+    for k in range(1, 10):  # carried 10 cm, unseen
+        dx = 0.01 * k
+        r = rec.step(_hands_and_cups([("cup", (dx, 0.3, 0.78)), ("hand", (dx, 0.34, 0.82))], t, seen=[False, True]))
+        t += 1 / 30
+        assert r.visible[0] and r.net[0] == r.net[1]
+        assert r.position[0] == pytest.approx((dx, 0.3, 0.78), abs=1e-3)
 
 
 def test_brief_occlusion_is_not_a_disappearance():

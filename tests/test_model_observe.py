@@ -132,3 +132,38 @@ def test_model_runs_without_the_simulator():
 def test_frames_of_any_type_with_the_fields_work():
     demo = ScriptedDemonstration(3, seed=5, frame_type=types.SimpleNamespace)
     assert observe(demo, record=False).demonstrated_order() == demo.expected_order()
+
+
+def test_only_the_focused_subnetwork_satisfies_its_assemblies():
+    """V^SA-O of eq. 15 is the focus on the CA's own subnetwork: a resting hand 15 cm from the
+    focused one (within focus_radius, where events are still seen) satisfies none of its CAs."""
+    from seriate.model.observer import Observer
+    from seriate.model.scripted import scene_frame
+
+    objs = [dict(id="cup0", kind="cup", position=(0.0, 0.3, 0.78)),
+            dict(id="left", kind="hand", position=(0.3, 0.45, 0.9)),
+            dict(id="right", kind="hand", position=(0.3, 0.3, 0.9))]
+    obs = Observer(ModelConfig(), ("cup0", "left", "right"), ("cup", "hand", "hand"), record=False)
+    focused = set()
+    for k in range(90):
+        att = obs.step(scene_frame(k / 30, objs))
+        ca = obs.assemblies
+        sat = {int(np.flatnonzero(ca.members[i])[0]) for i in range(ca.m) if ca.S[i] > 0}
+        if k > 0:  # (at its creation a CA satisfies: a copy of what the focus sees)
+            assert sat <= {att.focus}, (k, att.focus, sat)
+            focused.add(att.focus)
+    assert {1, 2} <= focused  # both hands had the focus (inhibition of return), each in its turn
+
+
+def test_a_distinct_feature_event_assembly_for_each_place():
+    """One CA per kind of feature event between changes of a subnetwork, but per place (6.2)."""
+    from seriate.model.assemblies import CellAssemblies
+    from seriate.model.config import AssemblyConfig
+
+    ca = CellAssemblies(AssemblyConfig(), 1)
+    mem, drive = np.array([True]), np.full((1, 5), 0.5)
+    ca.add(mem, drive, drive, np.zeros(3), "visible", 0.0, visible=True)
+    ca.add(mem, drive, drive, np.zeros(3), "shape", 0.5)
+    assert ca.made_since_structure(mem, "shape", np.array([0.01, 0.0, 0.0]))
+    assert not ca.made_since_structure(mem, "shape", np.array([0.3, 0.0, 0.0]))
+    assert not ca.made_since_structure(mem, "reach", np.zeros(3))

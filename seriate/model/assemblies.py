@@ -178,10 +178,18 @@ class CellAssemblies:
             return False
         return bool((self._ab(self.theta[same], np.tile(d, (same.size, 1))) > self.cfg.theta_s).any())
 
-    def made_since_structure(self, members: np.ndarray, kind: str) -> bool:
-        """True if a CA of ``kind`` with exactly these members was made since the newest CA of those
-        members made by the first parsing or a structural event (contact, parting, nesting)."""
-        same = np.flatnonzero(np.all(self.members[: self.m] == members, axis=1))
+    def made_since_structure(self, members: np.ndarray, kind: str, centre: np.ndarray) -> bool:
+        """True if a CA of ``kind`` with exactly these members was made near ``centre`` [m] (within
+        ``location_radius``) since the newest CA of those members made by the first parsing or a
+        structural event (contact, parting, nesting): "a distinct CA is created corresponding to
+        each location and event" (6.2), so a hand turning as it sets off and again over the cup it
+        will grasp makes two CAs, a movement that speeds up and slows down in one place one."""
+        m = self.m
+        made_by_structure = np.isin(self.kind[:m], [KINDS.index(k) for k in STRUCTURAL_KINDS])
+        dist2 = np.sum((self.loc[:m] - np.where(np.isfinite(centre), centre, -1e9)) ** 2, axis=1)
+        here = dist2 < self.cfg.location_radius**2
+        same = np.all(self.members[:m] == members, axis=1) & (made_by_structure | here)
+        same = np.flatnonzero(same)
         if same.size == 0:
             return False
         kinds = self.kind[same]

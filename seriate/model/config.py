@@ -86,6 +86,11 @@ class RecognitionConfig:
         doc="hysteresis of co-location: objects of one subnetwork part only beyond their co-location "
             "radius plus this",
     )
+    contact_time: float = param(
+        0.15, lo=0.0, hi=5.0, unit="s",
+        doc="a hand meets a cup once seen within colocation_radius of it this long (a hand swinging "
+            "past the cups touches nothing)",
+    )
     vanish_time: float = param(
         0.4, lo=0.0, hi=5.0, unit="s",
         doc="an object unseen for less than this is still there as last seen (brief occlusions)",

@@ -110,7 +110,7 @@ class Observer:
         drive = rec.w_OR * rec.V_F  # (n, 5) d_k of eq. 15
         f = att.focus
         in_focus = self._focus_region(rec, f)
-        ca.satisfaction(rec.net, rec.position, drive, in_focus)
+        ca.satisfaction(rec.net, rec.position, drive, rec.members(f) if f != NO_FOCUS else in_focus)
         self._first_parsing(rec, frame.t, drive)
         self._register_events(rec, frame.t)
         if in_focus.any():
@@ -186,8 +186,8 @@ class Observer:
             if not structural and self.assemblies.knows(mem, centre, d_mem):
                 continue  # a feature varied but the structure knows this state: not a new event
             kind = event_kind(cause, feats, self.is_hand[mem], self.is_cup[mem], rec.visible[mem])
-            if not structural and self.assemblies.made_since_structure(mem, kind):
-                continue  # one CA per kind of feature event between changes of the subnetwork
+            if not structural and self.assemblies.made_since_structure(mem, kind, centre):
+                continue  # one CA per kind of feature event and place between changes of the subnetwork
             self.assemblies.add(mem, drive, rec.w_OR, centre, kind, t)
 
     def structure(self) -> LearnedStructure:

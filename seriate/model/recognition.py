@@ -112,6 +112,8 @@ class ObjectRecognition:
         self.held_at = np.full((n, 3), np.nan)  # [m] where such an object was last seen
         self.position = np.full((n, 3), np.nan)
         self.net = np.full(n, OUTSIDE)
+        self.near = np.full(n, OUTSIDE)  # the cup each hand has been seen next to
+        self.near_since = np.full(n, np.inf)  # [s] since when (contact_time)
         self.started = False
 
     def _hide(self, vanished: np.ndarray, visible: np.ndarray, positions: np.ndarray) -> list[int]:
@@ -157,7 +159,9 @@ class ObjectRecognition:
 
     def _persist(self, frame: FeatureFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Presence, feature units and positions: an object unseen for less than
-        ``vanish_time`` (an arm passing in front of it) is still there, as last seen."""
+        ``vanish_time`` (an arm passing in front of it) is still there, as last seen; one that
+        was in a hand's subnetwork moves with that hand meanwhile (a carried cup the arm hides
+        goes where the hand goes, not left behind where it was last seen)."""
         seen = np.asarray(frame.visible, bool)
         V_F = feature_units(frame.units)
         positions = np.array(frame.positions, float)
@@ -166,29 +170,57 @@ class ObjectRecognition:
         self.pos_seen[seen] = positions[seen]
         held = ~seen & self.visible & (frame.t - self.last_seen < self.cfg.vanish_time)
         V_F[held] = self.V_F_seen[held]
+        # an unseen object of a seen hand's subnetwork is carried: it moves with the hand
+        hands = ~self.is_cup & seen & (self.net >= 0) & np.all(np.isfinite(self.position), axis=1)
+        for l in np.flatnonzero(held & (self.net >= 0) & np.all(np.isfinite(self.position), axis=1)):
+            h = np.flatnonzero(hands & (self.net == self.net[l]))
+            if h.size:
+                self.pos_seen[l] = self.position[l] + positions[h[0]] - self.position[h[0]]
         positions[held] = self.pos_seen[held]
         return seen | held, V_F, positions
 
-    def _close(self, ok: np.ndarray, d2: np.ndarray) -> np.ndarray:
-        """Co-location: cups within ``cup_radius`` of each other; a hand (any object not a cup)
-        with the one object nearest to it within ``colocation_radius`` (the cup it holds, not
-        also that cup's neighbour). Hysteresis: two objects of one subnetwork at the previous
+    def _close(self, ok: np.ndarray, d2: np.ndarray, seen: np.ndarray, t: float) -> np.ndarray:
+        """Co-location: cups within ``cup_radius`` of each other; a hand with the one cup nearest to
+        it within ``colocation_radius`` (the cup it holds, not also that cup's neighbour; a hand
+        holds cups, not the other hand). Hysteresis: two objects of one subnetwork at the previous
         tick are judged at their distance less ``part_margin`` (they part only beyond the radius
         plus the margin), so a distance hovering about a radius does not meet and part them
-        from frame to frame."""
+        from frame to frame.
+
+        The acting hand: a hand meets a cup only after it has been *seen* within the radius of
+        that cup for ``contact_time`` (a hand swinging past the cups, or a jolt of an idle arm,
+        touches nothing; a hand's last seen position, kept through an occlusion, is no evidence of
+        a meeting), and a stack is held by one hand: the one already holding it, else the nearest
+        (an idle hand resting by the structure does not join the acting hand's subnetwork).
+        """
         cfg = self.cfg
         n = len(ok)
         together = (self.net[:, None] == self.net[None, :]) & (self.net >= 0)[:, None]
         d = np.maximum(np.sqrt(d2) - cfg.part_margin * together, 0.0)  # [m]
         cups = self.is_cup[:, None] & self.is_cup[None, :]
         close = ok[:, None] & ok[None, :] & cups & (d < cfg.cup_radius)
-        other = ~self.is_cup & ok
-        if other.any():
-            dd = np.where(ok[None, :] & ~np.eye(n, dtype=bool), d, np.inf)[other]
-            j = np.argmin(dd, axis=1)
-            near = dd[np.arange(len(j)), j] < cfg.colocation_radius
-            i = np.flatnonzero(other)[near]
-            close[i, j[near]] = close[j[near], i] = True
+        hand = ~self.is_cup & ok
+        self.near[~hand] = OUTSIDE
+        if not hand.any() or not (ok & self.is_cup).any():
+            return close | np.eye(n, dtype=bool) & ok[:, None]
+        i = np.flatnonzero(hand)
+        dd = np.where((ok & self.is_cup)[None, :], d[i], np.inf)
+        j = np.argmin(dd, axis=1)  # each hand's nearest cup
+        dist = dd[np.arange(len(i)), j]  # [m]
+        held = together[i, j]
+        near = (dist < cfg.colocation_radius) & (seen[i] | held)
+        self.near_since[i] = np.where(near & (self.near[i] == j), self.near_since[i], t)
+        self.near[i] = np.where(near, j, OUTSIDE)
+        meet = near & (held | (t - self.near_since[i] >= cfg.contact_time))
+        if meet.sum() > 1:  # one hand to a stack: the one holding it, else the nearest
+            stack = components(close)[j]
+            rank = np.where(held, -np.inf, dist)
+            for k in np.flatnonzero(meet):
+                rivals = meet & (stack == stack[k])
+                meet[rivals & (rank > rank[rivals].min())] = False
+                if (rivals & meet).sum() > 1:  # equal ranks: the first
+                    meet[np.flatnonzero(rivals & meet)[1:]] = False
+        close[i[meet], j[meet]] = close[j[meet], i[meet]] = True
         return close | np.eye(n, dtype=bool) & ok[:, None]
 
     def step(self, frame: FeatureFrame) -> Recognition:
@@ -234,7 +266,7 @@ class ObjectRecognition:
         ok = visible & np.isfinite(pos).all(axis=1)
         p = np.where(ok[:, None], pos, 0.0)
         d2 = np.sum((p[:, None, :] - p[None, :, :]) ** 2, axis=2)
-        close = self._close(ok, d2)
+        close = self._close(ok, d2, np.asarray(frame.visible, bool), frame.t)
         label = components(close)
         net = np.where(ok, label, OUTSIDE)
         for l in np.flatnonzero(hidden):

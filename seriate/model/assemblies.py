@@ -11,8 +11,8 @@ when an event was detected there:
   mean of w^CA V^F over the ticks the assembly is satisfied) are kept per object-feature entry;
 - location: where it was made; it perceives its members only there, within ``location_radius``
   ("a distinct CA is created corresponding to each location and event", 6.2);
-- V^SA-O_i = 1 when the focus covers one of its members (the focused object, its subnetwork and
-  objects within ``focus_radius`` of it), and the members are at the CA's location;
+- V^SA-O_i = 1 when the focus is on its subnetwork (the focused object is one of its members or
+  with one; the observer passes that subnetwork), and the members are at the CA's location;
 - A/B of eq. 15: ``per_feature`` sums min(Theta_k, d_k) and max(Theta_k, d_k) over the entries k,
   d_k = w^OR_k V^F_k of the objects now in its members' subnetwork(s) (a positive, symmetric similarity that equals the
   paper's min/max when there is one entry); ``paper_sum`` takes min/max of the two sums, as in the
@@ -134,7 +134,8 @@ class CellAssemblies:
         """A/B, V^SA-O and S (eq. 15) of every assembly, and its subnetwork ``group``.
 
         net: (n,) subnetwork label of each object (-1 out of view); position: (n, 3) [m];
-        drive: (n, 5) w^OR V^F; in_focus: (n,) bool, the objects the focus covers. Each assembly
+        drive: (n, 5) w^OR V^F; in_focus: (n,) bool, the attended objects (the focused object's
+        subnetwork). Each assembly
         compares its thresholds with the current drives of the subnetwork(s) its members are in.
         Only the assemblies the focus covers (V^SA-O = 1) are evaluated: S = 0 for the others.
         """

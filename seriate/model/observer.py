@@ -15,8 +15,10 @@ the focus has not seen it within ``event_memory`` seconds. Objects coming into c
 one disappearing into another always make a new CA (6.2: "whenever two objects come into contact, a
 new representation (CA) of the event is constructed"); a feature event makes one only if no CA with
 the same members, at that place, is satisfied by the new state already, and if no CA of its kind
-and members was made since the subnetwork last changed (a movement that speeds up and slows down,
-or a cup carried in jerks, is one event, not one per threshold crossing). Its kind, from the event
+and members was made at that place since the subnetwork last changed (a movement that speeds up and
+slows down, or a cup carried in jerks, is one event, not one per threshold crossing). A CA is
+satisfied (V^SA-O of eq. 15) only while the focus is on its own subnetwork; the wider focus region
+is where events are seen. Its kind, from the event
 and the members (for reading only): nest (a cup vanished into another), grasp (a hand came to
 cups), contact (cups came to cups, or other objects together), release (objects parted), shape
 (rotation of a hand alone), reach (motion of a hand alone, or of a hand and not its cups), carry (a
@@ -109,8 +111,9 @@ class Observer:
         ca = self.assemblies
         drive = rec.w_OR * rec.V_F  # (n, 5) d_k of eq. 15
         f = att.focus
-        in_focus = self._focus_region(rec, f)
-        ca.satisfaction(rec.net, rec.position, drive, rec.members(f) if f != NO_FOCUS else in_focus)
+        in_focus = self._focus_region(rec, f)  # where events are seen
+        attended = rec.members(f) if f != NO_FOCUS else np.zeros_like(in_focus)  # V^SA-O of eq. 15
+        ca.satisfaction(rec.net, rec.position, drive, attended)
         self._first_parsing(rec, frame.t, drive)
         self._register_events(rec, frame.t)
         if in_focus.any():

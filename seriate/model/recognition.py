@@ -11,10 +11,14 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   eq. 12, dw^OR = eta_OR (V^F - w^OR);
 - presence: an object unseen for less than ``vanish_time`` is still there with its last seen
   features and position (an arm passing in front of a cup does not take it away);
-- subnetworks: a hand and the object nearest to it within ``colocation_radius`` (the cup it holds,
-  not also that cup's neighbour), and cups closer than ``cup_radius`` (a cup standing in another;
-  neighbours on the table are not), form one subnetwork (transitively); objects of one
-  subnetwork part only beyond their radius plus ``part_margin`` (hysteresis). A cup that disappears
+- subnetworks: a hand and the cup nearest to it within ``colocation_radius`` (the cup it holds,
+  not also that cup's neighbour; hands hold cups, not hands), and cups closer than ``cup_radius``
+  (a cup standing in another; neighbours on the table are not), form one subnetwork
+  (transitively); objects of one subnetwork part only beyond their radius plus ``part_margin``
+  (hysteresis). The acting hand, not a resting or passing one: a hand meets a cup once *seen*
+  within its radius for ``contact_time`` (contact integrated over time, as events are), and a
+  stack is held by one hand, the one holding it already, else the nearest; an unseen object of
+  a seen hand's subnetwork moves with the hand (a carried cup the arm hides). A cup that disappears
   next to a visible cup is *inside* it (nested): it stays a member of its container's subnetwork,
   moving with it, until it is seen again. An object that disappears next to something else (a cup
   under the caretaker's hand) is *hidden* there: it stays where it was last seen, a member of

@@ -14,8 +14,11 @@ import textwrap
 
 import pytest
 
+import numpy as np
+
 from seriate.config import load_config
-from seriate.episode import run_episode
+from seriate.episode import ANIMATION_FPS, run_episode
+from seriate.vision import CameraConfig
 from seriate.errors import ConfigError, DataFileError
 
 FIGURE_5 = ("shape the hand, grasp cup 1, carry cup 1 to cup 2; "
@@ -26,7 +29,7 @@ FIGURE_5 = ("shape the hand, grasp cup 1, carry cup 1 to cup 2; "
 def episode(tmp_path_factory):
     path = tmp_path_factory.mktemp("episode") / "watched.npz"
     cfg = load_config(None, {"world.n_cups": 3})
-    return run_episode(cfg, "mcs", seed=0, record_stream=str(path)), path
+    return run_episode(cfg, "mcs", seed=0, record_stream=str(path), keep_images=True), path
 
 
 def test_figure_5_two_step_embedding(episode):
@@ -42,6 +45,11 @@ def test_figure_5_two_step_embedding(episode):
     assert row["complete"] and row["subassembly"] == 1 and row["pairing"] == 1
     # the retrieval timeline holds the activations of the goal chains
     assert res.retrieval_log and res.retrieval_log[-1]["V"].shape == (2, 4)
+    # the child watched the demonstration at camera.fps with both eyes and imitates at
+    # camera.imitation_fps with one eye: retrieval ticks on each of those frames
+    cam = CameraConfig()
+    assert res.watched.frames == pytest.approx(res.demo_time * cam.fps, abs=2)
+    assert np.median(np.diff([e["t"] for e in res.retrieval_log])) == pytest.approx(1 / cam.imitation_fps)
 
 
 def test_the_imitation_plays_on_the_robota_arm(episode, tmp_path):
@@ -51,7 +59,14 @@ def test_the_imitation_plays_on_the_robota_arm(episode, tmp_path):
     from seriate.robota_driver.workspace import load_motor_targets
 
     res, _ = episode
-    write_outputs(res, tmp_path)
+    written = {p.name for p in write_outputs(res, tmp_path)}
+    assert written == {"episode.json", "motor_targets.json", "fig3_attention.png", "fig4_structure.png",
+                       "fig5_timeline.png", "child_camera.gif"}
+    from PIL import Image
+
+    with Image.open(tmp_path / "child_camera.gif") as gif:  # 10 frames per simulated second once it looks
+        assert 0.5 * res.imitation_time * ANIMATION_FPS <= gif.n_frames <= res.imitation_time * ANIMATION_FPS + 1
+        assert gif.size == (CameraConfig().width, CameraConfig().height)
     moves = load_motor_targets(tmp_path / "motor_targets.json")
     assert [(m["target"], m["recipient"]) for m in moves] == [("cup0", "cup1"), ("cup1", "cup2")]
     assert main(["run", "--robot", "robota", "--port", "emulator", "--from", str(tmp_path)]) == 0

@@ -28,7 +28,11 @@ from .config import ImitationConfig
 
 ACTOR = "child"
 FLOOR = 0.0025  # [m] a cup's floor top above its underside (cups share it; robots.cups)
-CONTROL_STEPS = 4  # physics steps per control step (60 Hz at 240 Hz)
+# physics steps per control step: 60 Hz control at 120 Hz physics. The servo's position target
+# steps once per control step, and each step kicks the arm (the palm's speed jumps to ~1.7x the
+# mean and decays within the step); at 30 Hz the kicks hammered inner cups through the floors and
+# out of carried nests (5-cup seeds 0-29, imitation only: 24/30 complete at 4 steps, 27/30 at 2).
+CONTROL_STEPS = 2
 
 
 class Executor:

@@ -44,6 +44,9 @@ class RetrievalConfig:
 class ImitationConfig:
     """How the child acts: motion primitives of its own arm, timing, where its cups are."""
 
+    # DLS, not the QP controller: re-checked at 09:00 UTC (commit 7b931b4) with the current
+    # qp.py, the child's first reach from its ready pose stalls 0.2-0.4 m short under QP
+    # ("unreachable"; 3-cup seed 0, 5-cup seeds 5, 10, 15, 18: no act done), under DLS it reaches
     solver: str = param("dls", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
     orientation_cost: float = param(
         3.0, lo=0.0, lo_open=True, unit="1/rad",

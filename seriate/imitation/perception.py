@@ -16,7 +16,8 @@
   cup is inside the cup it vanished into; of two visible cups that overlap in the image plane
   (centres closer than ``OVERLAP`` of the larger one's radius) the higher one stands on the
   lower when their centres differ in height by more than ``ON_HEIGHT``, else the smaller is
-  inside the larger.
+  inside the larger. A cup known inside another and now seen only in part (a sliver above its
+  container's rim, whose centre lies off the cup's) stays inside it until it is seen whole.
 - Saliency (``seriate.model.attention``) gives the bottom-up saliency of each cup now.
 - The child's own hand state (which cup it grips, whether the hand is shaped, the palm position)
   is its proprioception, passed in by the executor.
@@ -248,6 +249,8 @@ class Perception:
             known = self.known_parent.get(a)
             if best is not None and known is not None and known != best and self._below(known, best):
                 best = known  # still inside the cup it was known in, which is inside ``best``
+            if best is None and known is not None and known in idx and not self.whole(a, ia):
+                best = known  # a sliver above its container's rim: the centre of what shows is off
             if best is not None:
                 parent[a] = best
         # a cup held by the hand stands on nothing

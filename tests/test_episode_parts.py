@@ -52,3 +52,41 @@ def test_timeline_figure(tmp_path):
 
     with pytest.raises(SeriateError, match="nothing to draw"):
         timeline_figure([], goals, tmp_path / "x.png")
+
+
+def test_a_cup_seen_as_a_sliver_stays_in_its_container():
+    """Perceived nesting: cup0 put into cup1 by the child and then seen only as a sliver above
+    cup1's rim (the centre of what shows lies off the cup's) stays inside; seen whole beside
+    it, it is out."""
+    from seriate.model.config import ModelConfig
+    from seriate.model.scripted import MAX_SIZE, WORKSPACE_MAX, WORKSPACE_MIN, scene_frame
+    from seriate.model.weights import SaliencyWeights
+    from seriate.imitation.perception import Perception, SignatureMemory
+
+    def frame(t, p0, size0=(0.05, 0.05, 0.04), visible0=True):
+        return scene_frame(t, [
+            {"id": "cup0", "kind": "cup", "position": p0, "size": size0, "visible": visible0},
+            {"id": "cup1", "kind": "cup", "position": (0.2, 0.1, 0.745), "size": (0.06, 0.06, 0.046)},
+        ])
+
+    apart = (0.2, -0.1, 0.74)
+    memory = SignatureMemory(("cup0", "cup1"), ("cup", "cup"))
+    for k in range(10):
+        memory.add(frame(k / 30, apart))
+    per = Perception(memory, ModelConfig(), SaliencyWeights(1.0, 1.0, 1.0), MAX_SIZE, WORKSPACE_MIN, WORKSPACE_MAX)
+    hands = {"left": np.array([0.3, -0.2, 0.9]), "right": np.array([0.3, 0.2, 0.9])}
+    free = {"left": None, "right": None}
+
+    def seen(t, *a, **kw):
+        per.update(frame(t, *a, **kw))
+        return per.percept(t, hands, free, {"left": False, "right": False}).parent["cup0"]
+
+    for k in range(5):
+        assert seen(k / 30, apart) is None  # two cups apart
+    per.placed("cup0", "cup1")
+    assert seen(0.2, (0.2, 0.1, 0.75)) == "cup1"  # in it, seen whole
+    # a sliver: a thin arc 28 mm off cup1's centre (no overlap of the centres any more)
+    assert seen(0.25, (0.2, 0.128, 0.765), (0.012, 0.05, 0.01)) == "cup1"
+    assert seen(0.3, (0.2, 0.128, 0.765), (0.012, 0.05, 0.01)) == "cup1"
+    # seen whole beside cup1: it has come out
+    assert seen(0.35, (0.2, -0.02, 0.74)) is None

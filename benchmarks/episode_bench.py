@@ -5,7 +5,8 @@ ground-truth source with --source ground_truth), learns, and imitates with multi
 satisfaction. The table splits the wall time into physics (PyBullet steps), rendering
 (TinyRenderer), feature extraction, the model (attention, recognition, cell assemblies,
 perception and retrieval) and IK + control (the rest: kinematic solvers, primitives, world
-states), and gives the process's CPU time (what the wall time would be on an idle core). Last
+states), and gives the process's CPU time (what the wall time would be on an idle core). The
+module imports (once per process) are left out: an untimed 2-cup episode runs first. Last
 line: one JSON object with ratio = wall time / simulated time, cpu_ratio, and target 0.2.
 
     OMP_NUM_THREADS=1 python benchmarks/episode_bench.py [--cups 5] [--seed 0] [--set camera.eyes=left]
@@ -27,6 +28,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--model", default="mcs", choices=("forward", "callback", "mcs"))
     ap.add_argument("--source", default="camera", choices=("camera", "ground_truth"))
+    ap.add_argument("--no-warmup", action="store_true",
+                    help="count the module imports too (by default a 2-cup ground-truth episode runs first, untimed)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a configuration override, e.g. camera.imitation_fps=30 (TOML value syntax)")
     args = ap.parse_args(argv)
@@ -50,6 +53,10 @@ def main(argv=None) -> int:
         except tomllib.TOMLDecodeError:  # a bare word: a string
             overrides[key.strip()] = value.strip()
     cfg = load_config(None, overrides)
+    if not args.no_warmup:  # imports (pinocchio, scipy, the solvers: ~1 s once per process), untimed
+        import seriate.vision.eyes  # noqa: F401
+
+        run_episode(load_config(None, {"world.n_cups": 2, "camera.source": "ground_truth"}), "mcs", 0)
     cpu0 = time.process_time()
     res = run_episode(cfg, args.model, args.seed)
     cpu = time.process_time() - cpu0  # [s] this process's CPU time: the wall time on an idle core

@@ -126,3 +126,20 @@ def test_cli_bad_input_exit_code(capsys):
     assert "seeds must lie" in capsys.readouterr().err
     assert main(["experiment", "--stream", "/nonexistent/watched.npz", "-K", "1"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+# -- issue 6's acceptance runs (live episodes, ~15 min on 2 cores): SERIATE_ACCEPTANCE=1 ----------
+@pytest.mark.skipif(not __import__("os").environ.get("SERIATE_ACCEPTANCE"),
+                    reason="acceptance-size runs (20 live episodes each): set SERIATE_ACCEPTANCE=1")
+@pytest.mark.parametrize("cups, rescramble, least", [(3, False, 18), (5, False, 14), (3, True, 12)])
+def test_acceptance_mcs_completes_the_seriation(tmp_path, cups, rescramble, least):
+    """Multiple constraint satisfaction after a full seriation demonstration, judged from the
+    world state: 20 random layouts, the child nests all cups in the demonstrated order."""
+    import argparse
+
+    args = argparse.Namespace(episodes=20, models="mcs", cups=cups, seed_base=0, rescramble=rescramble,
+                              source=None, stream=None, figures=False, config=None, out=str(tmp_path))
+    assert ex.run(args) == 0
+    rows = ex.read_rows(tmp_path / ex.CSV_FILE)
+    done = [int(r["seed"]) for r in rows if r["complete"] == "True"]
+    assert len(rows) == 20 and len(done) >= least, f"complete on seeds {done}"

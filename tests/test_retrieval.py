@@ -158,3 +158,28 @@ def test_goals_survive_nearly_equal_perceived_sizes():
     goals = extract_goals(learned(5), cups(5), sizes)
     assert [(g.top, g.into) for g in goals] == [("cup0", "cup1"), ("cup1", "cup2"), ("cup2", "cup3"), ("cup3", "cup4")]
     assert [len(g.unit) for g in goals] == [1, 2, 3, 4]
+
+
+def test_mcs_tries_a_failed_goal_with_the_other_hand():
+    goals = extract_goals(learned(3), cups(3), {c: k for k, c in enumerate(cups(3))})
+    world = SymbolicWorld(3)
+    r = Retrieval(goals, cups(3), "mcs")
+    first = None
+    for _ in range(200):
+        cmd = r.tick(world.percept())
+        world.t += 1 / 30
+        if cmd is not None:
+            first = cmd
+            break
+    assert first is not None and first.action == "shape"
+    r.failed()  # the arm could not do it
+    again = None
+    for _ in range(200):
+        cmd = r.tick(world.percept())
+        world.t += 1 / 30
+        if cmd is not None:
+            again = cmd
+            break
+    assert again is not None and again.target == first.target and again.hand != first.hand
+    r.failed()  # failed with both hands: given up (max_attempts = 2)
+    assert goals[0].k in r.given_up

@@ -167,7 +167,23 @@ class Executor:
         over = prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
                           c.place_tolerance, c.segment_timeout)  # right above the seat before lowering
         ok = run_all(done, over) and ok
-        if not over.ok and over.remaining > c.put_down_distance:  # not over the recipient: put it down here
+        if over.status == prim.UNREACHABLE and over.remaining > c.put_down_distance:
+            # the arm stretched out across the body stalls (trunk and elbow at their limits): bring
+            # the cup in towards the body, then out over the recipient again
+            here, _ = self.scene.cup_pose(cup)
+            mid = 0.5 * (here[:2] + seat[:2])
+            body = servo.body.base_position[:2] - mid
+            mid = mid + body / max(float(np.linalg.norm(body)), 1e-9) * c.detour
+            run_all(done, prim.carry(servo, side, np.array([mid[0], mid[1], carry_z]), c.move_duration,
+                                     c.reach_tolerance, c.segment_timeout, "detour"))
+            over = prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
+                              c.place_tolerance, c.segment_timeout)
+            ok = run_all(done, over)
+        if not over.ok and over.remaining > c.put_down_distance:
+            # not over the recipient: put it back where it was lifted (in reach; not onto a cup
+            # the stalled arm happens to hold it over)
+            run_all(done, prim.carry(servo, side, np.array([held_pos[0], held_pos[1], carry_z]), c.move_duration,
+                                     c.reach_tolerance, c.segment_timeout, "back"))
             here, _ = self.scene.cup_pose(cup)
             seat = np.array([here[0], here[1], self.scene.table_top_z + c.release_clearance])
             ok = False

@@ -71,6 +71,10 @@ class ImitationConfig:
         0.02, lo=0.0, hi=0.5, unit="m",
         doc="a carry that stops farther than this from above the recipient puts the cup down where it is",
     )
+    detour: float = param(
+        0.10, lo=0.0, hi=0.5, unit="m",
+        doc="a carry that stalls goes on via a point this far in towards the body from halfway to the recipient",
+    )
     reach_tolerance: float = param(0.012, lo=0.001, hi=0.2, unit="m", doc="palm this close counts as there")
     place_tolerance: float = param(
         0.003, lo=0.0005, hi=0.05, unit="m", doc="the carried cup this close above its seat before it is lowered"

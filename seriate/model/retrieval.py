@@ -47,7 +47,7 @@ commands continue on it until the goal is satisfied (or the act fails).
   acting, the whole sequence is simulated internally (each goal's unit and recipient must exist
   as structures when its turn comes); then action reduces the distance between the final goal
   and the world, the next unsatisfied goal of the simulated sequence at a time, re-simulating
-  from what it sees after a failed act.
+  from what it sees after a failed act (and trying it with the other hand).
 
 Nothing here reads the simulator: the inputs are the learned structure and Percepts.
 """
@@ -375,7 +375,10 @@ class Retrieval:
             if not self.plan:
                 return None
             g = self.plan[0]
-            return Intention(g, g.k, g.top, g.into, self._nearest_hand(pc, g.top, g.into))
+            hand = self._nearest_hand(pc, g.top, g.into)
+            if self.failures.get(g.k, 0) % 2 == 1:  # it failed with that hand: the other one tries
+                hand = "left" if hand == "right" else "right"
+            return Intention(g, g.k, g.top, g.into, hand)
         if self.model == "callback":
             order = sorted((g for g in self.goals if g.k not in self.given_up and g.k not in self.done),
                            key=lambda g: -self.strength[g.k])

@@ -45,8 +45,8 @@ def test_figure_5_two_step_embedding(episode):
     assert row["complete"] and row["subassembly"] == 1 and row["pairing"] == 1
     # the retrieval timeline holds the activations of the goal chains
     assert res.retrieval_log and res.retrieval_log[-1]["V"].shape == (2, 4)
-    # the child watched the demonstration at camera.fps with both eyes and imitates at
-    # camera.imitation_fps with one eye: retrieval ticks on each of those frames
+    # the child watched the demonstration at camera.fps and imitates at camera.imitation_fps:
+    # retrieval ticks on each of those frames
     cam = CameraConfig()
     assert res.watched.frames == pytest.approx(res.demo_time * cam.fps, abs=2)
     assert np.median(np.diff([e["t"] for e in res.retrieval_log])) == pytest.approx(1 / cam.imitation_fps)

@@ -20,7 +20,11 @@ class CameraConfig:
     fps: float = param(30.0, lo=0.0, lo_open=True, hi=240.0, unit="Hz", doc="frames per second of simulated time")
     fov: float = param(60.0, lo=10.0, hi=150.0, unit="deg", doc="vertical field of view")
     source: str = param("camera", choices=("camera", "ground_truth"), doc="where FeatureFrames come from")
-    eyes: str = param("both", choices=("both", "left", "right"), doc="which of the child's eyes render")
+    eyes: str = param(
+        "left", choices=("both", "left", "right"),
+        doc="which of the child's eyes render while it watches (one eye: the same 20-seed live results as two, "
+            "at half the rendering time; benchmarks/README.md, episode_bench)",
+    )
     imitation_fps: float = param(
         10.0, lo=0.0, lo_open=True, hi=240.0, unit="Hz",
         doc="frames per second of simulated time while the child imitates (it decides at decision points; "

@@ -343,20 +343,22 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
 def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool = False,
                 keep_frames: bool = False, record_stream: str | None = None,
                 cache: dict | None = None, stream: str | None = None,
-                keep_images: bool = False, keep_log: bool = False, gui: bool = False) -> EpisodeResult:
+                keep_images: bool = False, keep_log: bool = False, gui: bool = False,
+                timings: Timings | None = None) -> EpisodeResult:
     """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``.
 
     cache: a dict in which the demonstration phase of this seed is kept (and found), so that
     several models imitate the same demonstration; its timings then count once.
     stream: a recorded FeatureFrame stream (``seriate.vision.stream``) to learn from instead of
     watching a live demonstration (DataFileError if it is missing or truncated).
-    keep_log: keep the demonstration's DemoLog (``res.watched.log``); gui: PyBullet's GUI."""
+    keep_log: keep the demonstration's DemoLog (``res.watched.log``); gui: PyBullet's GUI.
+    timings: add this episode's wall times to these (e.g. those of a demonstration in ``cache``)."""
     rcfg, _ = sections(cfg)
     model = model or rcfg.model
     if model not in MODELS:
         raise ConfigError(f"unknown retrieval model {model!r}: allowed {', '.join(MODELS)}")
-    timings = Timings()
-    wall0 = time.perf_counter()
+    timings = timings if timings is not None else Timings()
+    wall0 = time.perf_counter() - timings.total
     watched = None
     if stream is not None:  # learn from a recorded FeatureFrame stream; the cups come rescrambled
         from .imitation.learning import learn_from_stream

@@ -80,6 +80,24 @@ def test_caretaker_alone_default_run_folder_and_gui_without_display(tmp_path):
     assert (folder / "motor_targets.json").read_bytes() == (folder / "demo_motor_targets.json").read_bytes()
 
 
+def test_a_failing_imitation_loses_nothing_of_the_demonstration(tmp_path, monkeypatch, capsys):
+    import seriate.episode
+    from seriate.cli import main
+    from seriate.errors import SeriateError
+
+    def fails(*a, **k):
+        raise SeriateError("the child's arm cannot reach its cups")
+    monkeypatch.setattr(seriate.episode, "run_episode", fails)
+    out = tmp_path / "a"
+    assert main(["demo", "--cups", "2", "--source", "ground_truth", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot reach its cups" in err[0]
+    for f in FILES + ("demo_motor_targets.json",):
+        assert (out / f).is_file(), f
+    s = json.loads((out / "summary.json").read_text())
+    assert s["outcome"]["matches"] and s["child"] is None
+
+
 def _broken_copy(tmp_path, what):
     d = tmp_path / "urdf"
     shutil.copytree(urdf_dir(), d)

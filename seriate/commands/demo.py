@@ -8,7 +8,9 @@ demonstration), ``demo_motor_targets.json`` (the caretaker's moves as motor targ
 ``motor_targets.json`` (the child's combining acts, what ``seriate run`` plays on the Robota arm),
 ``episode.json`` (the child's part with wall times by stage), Figures 3 and 4, the Figure 5
 analogue and the child's camera animation (docs/demo_log.md). ``--no-imitation``: the caretaker
-alone, as before the child took part (its moves are then ``motor_targets.json``).
+alone, as before the child took part (its moves are then ``motor_targets.json``). The
+demonstration's files are written before the child imitates, so an imitation that fails (exit 2)
+leaves them.
 
 Exit code 0 when the demonstration's final world state shows the structure the strategy names,
 1 when it does not, 2 on bad input. The child's outcome is a result, not an error: it is
@@ -79,10 +81,7 @@ def _can_draw() -> bool:
 
 def run(args) -> int:
     from ..config import load_config
-    from ..episode import Timings, child_record, demonstrate, describe_forest, run_episode, write_outputs
-    from ..errors import SeriateError
-    from ..world.demonstration import motor_targets
-    from ..world.log import EVENTS_FILE, LOG_FILE
+    from ..episode import Timings, demonstrate, describe_forest, run_episode
 
     cfg = load_config(args.config, {
         "world.n_cups": args.cups, "demo.strategy": args.strategy, "world.seed": args.seed,
@@ -96,14 +95,41 @@ def run(args) -> int:
     imitation = not args.no_imitation
     figures = imitation and _can_draw()
     folder = _run_folder(args.out)
+    timings = Timings()
     wall0 = time.perf_counter()
+    watched = demonstrate(cfg, cfg.world.seed, timings, watch=imitation, keep_log=True, gui=gui)
+    timings.total = timings.demonstration = time.perf_counter() - wall0
+    result = watched.demo
+    _write_folder(folder, cfg, watched)  # the demonstration first: a failing imitation loses nothing
+    w, o = cfg.world, result.outcome
+    print(f"{o.strategy} with {w.n_cups} cups ({w.layout} layout, seed {w.seed}): the caretaker did "
+          f"{sum(m.ok for m in result.moves)}/{len(result.moves)} moves in {result.duration:.1f} s simulated")
+    print(f"demonstration: {'matches' if o.matches else 'does NOT match'} the strategy: {o.reason}")
+    print(f"caretaker's structure: {describe_forest(o.forest)}")
+    sim = result.duration
     if imitation:
-        res = run_episode(cfg, None, cfg.world.seed, rescramble=args.rescramble, keep_images=figures,
-                          keep_log=True, gui=gui)
-        watched = res.watched
-    else:
-        res, watched = None, demonstrate(cfg, cfg.world.seed, Timings(), watch=False, keep_log=True, gui=gui)
-    wall = time.perf_counter() - wall0
+        sys.stdout.flush()
+        res = run_episode(cfg, None, cfg.world.seed, rescramble=args.rescramble, keep_images=figures, gui=gui,
+                          cache={"learned_seed": cfg.world.seed, "watched": watched}, timings=timings)
+        _write_folder(folder, cfg, watched, res, figures)
+        _print_child(res, cfg)
+        if not figures:
+            print("figures: not drawn (they need matplotlib: pip install -e '.[plots]')")
+        sim += res.imitation_time
+    print(f"{sim:.1f} s simulated in {time.perf_counter() - wall0:.1f} s")
+    print(f"run folder: {folder}")
+    sys.stdout.flush()
+    return 0 if o.matches else 1
+
+
+def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -> None:
+    """The demonstration's files and summary.json; with the child's episode ``res`` its files too
+    (motor_targets.json then holds the child's acts)."""
+    from ..episode import child_record, write_outputs
+    from ..errors import SeriateError
+    from ..world.demonstration import motor_targets
+    from ..world.log import EVENTS_FILE, LOG_FILE
+
     result = watched.demo
     files = [SUMMARY_FILE, LOG_FILE, EVENTS_FILE, DEMO_MOTOR_TARGETS_FILE, MOTOR_TARGETS_FILE]
     try:
@@ -131,21 +157,6 @@ def run(args) -> int:
         })
     except OSError as exc:
         raise SeriateError(f"cannot write the run folder {str(folder)!r}: {exc.strerror}") from None
-    w, o = cfg.world, result.outcome
-    ok_moves = sum(m.ok for m in result.moves)
-    print(f"{o.strategy} with {w.n_cups} cups ({w.layout} layout, seed {w.seed}): the caretaker did "
-          f"{ok_moves}/{len(result.moves)} moves in {result.duration:.1f} s simulated")
-    print(f"demonstration: {'matches' if o.matches else 'does NOT match'} the strategy: {o.reason}")
-    print(f"caretaker's structure: {describe_forest(o.forest)}")
-    if res is not None:
-        _print_child(res, cfg)
-        if not figures:
-            print("figures: not drawn (they need matplotlib: pip install -e '.[plots]')")
-    sim = result.duration + (res.imitation_time if res is not None else 0.0)
-    print(f"{sim:.1f} s simulated in {wall:.1f} s")
-    print(f"run folder: {folder}")
-    sys.stdout.flush()
-    return 0 if o.matches else 1
 
 
 def _print_child(res, cfg) -> None:

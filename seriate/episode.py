@@ -455,7 +455,7 @@ def write_figures(res: EpisodeResult, folder) -> list:
     out = model_figures(res.learned.structure, folder)
     if res.retrieval_log:
         out.append(timeline_figure(res.retrieval_log, res.learned.goals, folder / "fig5_timeline.png",
-                                   f"{res.model}, {res.n_cups} cups, seed {res.seed}: {res.actions_text()}"[:160]))
+                                   f"{res.model}, {res.n_cups} cups, seed {res.seed}: {res.actions_text()}"))
     if res.images:
         out.append(camera_animation(res.images, folder / "child_camera.gif"))
     return out

@@ -10,6 +10,7 @@ Both draw on a bare matplotlib Figure with the Agg canvas (no pyplot, no display
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,8 @@ import numpy as np
 from ..errors import SeriateError
 from ..model.figures import _figure, _save
 from ..model.retrieval import CHAIN
+
+TITLE_WIDTH = 130  # [characters] per line of the timeline's title (the child's actions)
 
 
 
@@ -35,7 +38,8 @@ def timeline_figure(log: list[dict], goals: list, path: str | Path, title: str =
         for node, (name, col) in enumerate(zip(CHAIN, colours)):
             ax.plot(t, V[:, g, node], color=col, lw=1.2, label=name)
         label = goals[g].describe() if g < len(goals) else f"goal {g}"
-        ax.set_ylabel(f"goal {g + 1}\n{label}", fontsize=7)
+        ax.set_ylabel(f"goal {g + 1}\n" + textwrap.fill(label.replace("+", "+ "), 16).replace("+ ", "+"),
+                      fontsize=6)
         ax.set_ylim(-0.05, 1.1)
         ax.tick_params(labelsize=7)
         for e in log:
@@ -47,9 +51,10 @@ def timeline_figure(log: list[dict], goals: list, path: str | Path, title: str =
                              annotation_clip=False)
     axes[0].legend(fontsize=7, loc="lower right", ncol=4)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(title or "cell-assembly activations during imitation and the actions taken (cf. Figure 5)",
-                 fontsize=9, y=0.995)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    title = textwrap.fill(title or "cell-assembly activations during imitation and the actions taken (cf. Figure 5)",
+                          TITLE_WIDTH)
+    fig.suptitle(title, fontsize=8, y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 0.93 - 0.025 * title.count("\n")))
     return _save(fig, path)
 
 

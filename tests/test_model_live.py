@@ -4,7 +4,7 @@ the model learns from the FeatureFrames alone (simulator -> camera -> model).
 The CI test runs one demonstration (seed 0) and checks the structure, the order of the first
 move's steps and that the caretaker's hand visibly turns when it shapes. The acceptance (the
 whole order, at least 19 of 20 seeds, through the cameras; the ground truth of the same
-demonstrations is reported alongside) takes about four minutes:
+demonstrations is reported alongside) takes about 90 s (three minutes on a busy machine):
 ``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``. Measured: docs/model.md.
 """
 
@@ -116,7 +116,7 @@ def test_live_camera_demonstration_is_learnt():
 
 
 @pytest.mark.skipif(int(os.environ.get("SERIATE_LIVE_SEEDS", "0")) < 1,
-                    reason="set SERIATE_LIVE_SEEDS=20 to run the 20-seed acceptance (about 4 minutes)")
+                    reason="set SERIATE_LIVE_SEEDS=20 to run the 20-seed acceptance (about 90 s)")
 def test_live_order_over_seeds():
     """Each seed's demonstration is run once and watched by the cameras and the ground truth."""
     n = int(os.environ["SERIATE_LIVE_SEEDS"])

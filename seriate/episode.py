@@ -114,10 +114,11 @@ class EpisodeResult:
 
 
 def describe_forest(forest: list[dict]) -> str:
-    """A nesting forest (``WorldState.forest()``) in one line, e.g. "cup2[cup1[cup0]] cup3"."""
+    """A nesting forest (``WorldState.forest()``) in one line: "cup2[cup1[cup0]] cup4[cup3 on]"
+    (cup0 inside cup1 inside cup2; cup3 standing on cup4's rim)."""
     def tree(t: dict) -> str:
         inner = ", ".join(tree(c) for c in t["children"])
-        return t["cup"] + (f"[{inner}]" if inner else "")
+        return t["cup"] + (f"[{inner}]" if inner else "") + (" on" if t.get("relation") == "on" else "")
     return " ".join(tree(t) for t in forest)
 
 

@@ -115,3 +115,13 @@ def test_bad_input(tmp_path):
     bad.write_bytes(b"PK\x03\x04 truncated")
     with pytest.raises(DataFileError, match="truncated"):
         run_episode(cfg, "mcs", 0, stream=str(bad))
+
+
+def test_structure_in_one_line():
+    from seriate.episode import describe_forest
+
+    def cup(name, relation=None, *children):
+        return {"cup": name, "relation": relation, "children": list(children)}
+    forest = [cup("cup2", None, cup("cup1", "inside", cup("cup0", "inside"))), cup("cup4", None, cup("cup3", "on"))]
+    assert describe_forest(forest) == "cup2[cup1[cup0]] cup4[cup3 on]"
+    assert describe_forest([cup("cup0"), cup("cup1")]) == "cup0 cup1"

@@ -183,3 +183,23 @@ def test_mcs_tries_a_failed_goal_with_the_other_hand():
     assert again is not None and again.target == first.target and again.hand != first.hand
     r.failed()  # failed with both hands: given up (max_attempts = 2)
     assert goals[0].k in r.given_up
+
+
+def test_mcs_leaves_out_a_target_state_that_fits_no_order():
+    """A wrongly learned target state (a structure into the smallest cup) makes the whole set
+    unsatisfiable; MCS meets all the others and still completes the seriation."""
+    from dataclasses import replace
+
+    goals = extract_goals(learned(3), cups(3), {c: k for k, c in enumerate(cups(3))})
+    bogus = replace(goals[1], k=2, unit=("cup2", "cup1"), recipient=("cup0",))
+    assert simulate(goals + [bogus], {c: None for c in cups(3)}) is None
+    world = SymbolicWorld(3)
+    r = Retrieval(goals + [bogus], cups(3), "mcs")
+    for _ in range(2000):
+        cmd = r.tick(world.percept())
+        world.t += 1 / 30
+        if cmd is not None:
+            world.execute(cmd)
+        if r.finished:
+            break
+    assert world.state().chain_in_order(cups(3)) and r.given_up == {2}

@@ -47,7 +47,8 @@ commands continue on it until the goal is satisfied (or the act fails).
   acting, the whole sequence is simulated internally (each goal's unit and recipient must exist
   as structures when its turn comes); then action reduces the distance between the final goal
   and the world, the next unsatisfied goal of the simulated sequence at a time, re-simulating
-  from what it sees after a failed act (and trying it with the other hand).
+  from what it sees after a failed act (and trying it with the other hand). When no order meets
+  every stored target state (one was learned wrong), it meets all but one.
 
 Nothing here reads the simulator: the inputs are the learned structure and Percepts.
 """
@@ -372,6 +373,13 @@ class Retrieval:
             # sub-goals achieved before stay achieved for the higher level (it saw them done)
             pending = [g for g in self.goals if g.k not in self.given_up and g.k not in self.done]
             self.plan = simulate(pending, parent)
+            if self.plan is None:  # no order satisfies them all: the most constraints that can be
+                for g in reversed(pending):  # met, leaving out one goal (the latest learned first)
+                    plan = simulate([x for x in pending if x is not g], parent)
+                    if plan:
+                        self.given_up.add(g.k)
+                        self.plan = plan
+                        break
             if not self.plan:
                 return None
             g = self.plan[0]

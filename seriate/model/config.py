@@ -128,7 +128,7 @@ class AssemblyConfig:
     theta_s: float = param(0.85, lo=0.0, hi=1.0, doc="feature satisfaction threshold, eq. 15")
     theta_active: float = param(0.01, lo=0.0, hi=1.0, doc="a CA is active above this activity, silent below")
     location_radius: float = param(
-        0.05, lo=0.0, lo_open=True, hi=2.0, unit="m",
+        0.04, lo=0.0, lo_open=True, hi=2.0, unit="m",
         doc="a CA perceives its members only within this distance of where it was made (one CA per location and event, 6.2)",
     )
     satisfaction: str = param(

@@ -167,7 +167,7 @@ class Executor:
         over = prim.carry(servo, side, np.array([seat[0], seat[1], carry_z]), c.move_duration,
                           c.place_tolerance, c.segment_timeout)  # right above the seat before lowering
         ok = run_all(done, over) and ok
-        if over.status == prim.UNREACHABLE and over.remaining > c.place_tolerance:
+        if not over.ok and over.remaining > c.put_down_distance:
             # the arm stretched out across the body stalls (trunk and elbow at their limits): bring
             # the cup in towards the body, then out over the recipient again
             here, _ = self.scene.cup_pose(cup)

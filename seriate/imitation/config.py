@@ -69,8 +69,8 @@ class ImitationConfig:
     segment_timeout: float = param(1.0, lo=0.0, hi=20.0, unit="s", doc="extra time a segment may take")
     put_down_distance: float = param(
         0.01, lo=0.0, hi=0.5, unit="m",
-        doc="a carry that stops farther than this from above the recipient puts the cup back where it was lifted"
-            " (nudges free a cup lowered nearer than this onto a rim)",
+        doc="a carry that stops farther than this from above the recipient tries a detour, then puts the cup back"
+            " where it was lifted (nudges free a cup lowered nearer than this onto a rim)",
     )
     detour: float = param(
         0.10, lo=0.0, hi=0.5, unit="m",

@@ -140,3 +140,16 @@ def test_seriation_with_the_dls_solver():
     finally:
         scene.close()
     assert res.outcome.matches, res.outcome.reason
+
+
+@pytest.mark.parametrize("seed", [15, 28])
+def test_the_caretakers_palms_move_smoothly_to_the_end(seed):
+    """No palm faster than a minimum-jerk reach gets (~1.1 m/s peak): going back to rest, a hand
+    that had not acted used to turn palm down at the joints' speed limits, and both palms dropped
+    10-26 cm in 0.2 s beside the structure (2.3 and 3.2 m/s on these seeds)."""
+    res, lg = demo("seriation", n_cups=3, seed=seed, log=True)
+    assert res.outcome.matches
+    t = np.asarray(lg.rows["t"])
+    palms = np.asarray(lg.rows["hand_pos"])[:, :2]  # caretaker.left, caretaker.right
+    speed = np.linalg.norm(np.diff(palms, axis=0), axis=2) / np.diff(t)[:, None]  # [m/s]
+    assert speed.max() < 1.5, (speed.max(), t[1:][speed.max(axis=1).argmax()])

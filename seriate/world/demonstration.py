@@ -190,8 +190,7 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
         if following is not None and following.hand != move.hand:
             # the other hand acts next: this one goes back to rest, out of the way of the cups
             # and of the child's view (it would otherwise hover over the structure it built)
-            prim.reach(servo, move.hand, rest_palm(scene, ACTOR, move.hand, demo), demo.move_duration,
-                       demo.reach_tolerance, demo.segment_timeout)
+            _to_rest(scene, servo, move.hand, demo)
     if log is not None:
         log.move = -1
     _rest(scene, servo, demo, plan, log)
@@ -277,8 +276,18 @@ def _rest(scene, servo, demo: DemoConfig, plan: DemoPlan, log: DemoLog | None) -
     last = plan.moves[-1].recipient if plan.moves else scene.cups[-1].name
     _gaze(servo, log, _cup_centre(scene, last))
     for side in ("left", "right"):
-        prim.reach(servo, side, rest_palm(scene, ACTOR, side, demo), demo.move_duration,
-                   demo.reach_tolerance, demo.segment_timeout)
+        _to_rest(scene, servo, side, demo)
+
+
+def _to_rest(scene, servo, side: str, demo: DemoConfig) -> None:
+    """Palm of ``side`` to its rest position, palm down. A hand already there stays as it is:
+    one that has not acted holds the build posture's palm, which is not palm down, and sent to
+    rest it turned at the joints' speed limits, the trunk with it, so that both palms dropped
+    10-26 cm for ~0.2 s beside the structure (read by the child as a grasp)."""
+    goal = rest_palm(scene, ACTOR, side, demo)
+    if float(np.linalg.norm(servo.palm_reference(side)[0] - goal)) <= demo.reach_tolerance:
+        return
+    prim.reach(servo, side, goal, demo.move_duration, demo.reach_tolerance, demo.segment_timeout)
 
 
 def motor_targets(result: DemoResult) -> list[dict]:

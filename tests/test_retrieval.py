@@ -164,22 +164,19 @@ def test_mcs_tries_a_failed_goal_with_the_other_hand():
     goals = extract_goals(learned(3), cups(3), {c: k for k, c in enumerate(cups(3))})
     world = SymbolicWorld(3)
     r = Retrieval(goals, cups(3), "mcs")
-    first = None
-    for _ in range(200):
-        cmd = r.tick(world.percept())
-        world.t += 1 / 30
-        if cmd is not None:
-            first = cmd
-            break
+
+    def next_command():
+        for _ in range(200):
+            cmd = r.tick(world.percept())
+            world.t += 1 / 30
+            if cmd is not None:
+                return cmd
+        return None
+
+    first = next_command()
     assert first is not None and first.action == "shape"
     r.failed()  # the arm could not do it
-    again = None
-    for _ in range(200):
-        cmd = r.tick(world.percept())
-        world.t += 1 / 30
-        if cmd is not None:
-            again = cmd
-            break
+    again = next_command()
     assert again is not None and again.target == first.target and again.hand != first.hand
     r.failed()  # failed with both hands: given up (max_attempts = 2)
     assert goals[0].k in r.given_up

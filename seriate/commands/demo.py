@@ -161,7 +161,8 @@ def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -
 
 def _print_child(res, cfg) -> None:
     learned = res.learned
-    src = "its eye cameras" if cfg.camera.source == "camera" else "the ground-truth source"
+    eyes = {"both": "both eye cameras", "left": "its left eye camera", "right": "its right eye camera"}
+    src = eyes[cfg.camera.eyes] if cfg.camera.source == "camera" else "the ground-truth source"
     print(f"the child watched through {src} ({res.watched.frames} frames) and learned "
           f"{len(learned.structure)} cell assemblies; goals: {'; '.join(g.describe() for g in learned.goals) or 'none'}")
     how = "in a new scrambled array" if res.rescramble else "as the demonstration began"

@@ -413,13 +413,7 @@ class QPController(KinematicSolver):
         twin._ref, twin._ref_key = q_ref, key
         twin._targets_key = None  # fresh: validated again, plain LM damping
         twin.q_posture = self.q_posture
-        mon = ConvergenceMonitor.from_config(self.cfg, steps)
-        while True:
-            r = twin.step(q, targets, dt)
-            q = r.q
-            out = mon.update(r)
-            if out is not None:
-                return out
+        return _step_until(twin, q, targets, dt, ConvergenceMonitor.from_config(self.cfg, steps))
 
     @property
     def posture_reference(self) -> np.ndarray | None:
@@ -444,12 +438,18 @@ class QPController(KinematicSolver):
         q = np.asarray(q0, dtype=float)
         if self.cfg.global_ik:
             self.plan(q, targets)
-        while True:
-            r = self.step(q, targets, dt)
-            q = r.q
-            out = mon.update(r)
-            if out is not None:
-                return out
+        return _step_until(self, q, targets, dt, mon)
+
+
+def _step_until(solver: "QPController", q: np.ndarray, targets: Targets, dt: float,
+                mon: ConvergenceMonitor) -> Outcome:
+    """Step ``solver`` from ``q`` until ``mon`` says done, unreachable or timed out."""
+    while True:
+        r = solver.step(q, targets, dt)
+        q = r.q
+        out = mon.update(r)
+        if out is not None:
+            return out
 
 
 def _targets_key(hp, hr, gp) -> tuple | None:

@@ -19,6 +19,9 @@ SUBCOMMANDS: dict[str, str] = {
     "robota-emulator": "seriate.robota_driver.emulator_cli",
     "record": "seriate.vision.record",
     "config": "seriate.commands.config",
+    "sweep": "seriate.commands.sweep",
+    "words": "seriate.commands.words",
+    "view": "seriate.commands.view",
 }
 
 

@@ -90,7 +90,7 @@ class EpisodeResult:
         return self.demo_time + self.imitation_time
 
     def actions_text(self) -> str:
-        """The child's actions in the paper's wording, e.g. "shape the hand, grasp cup 1, ..."."""
+        """The child's actions in the paper's wording, e.g. "shape the hand, grasp cup0, ..."."""
         steps, cur = [], []
         for cmd, ok, _ in self.commands:
             cur.append(cmd.words() + ("" if ok else " (failed)"))

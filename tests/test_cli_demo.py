@@ -33,8 +33,8 @@ def test_demo_is_the_whole_episode(tmp_path):
     r = seriate("demo", "--cups", "3", "--source", "ground_truth", "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert "demonstration: matches" in r.stdout and "run folder:" in r.stdout
-    assert ("the child imitates (mcs, cups handed back as the demonstration began): shape the hand, grasp cup 1, "
-            "carry cup 1 to cup 2; shape the hand, grasp cup 2, carry cup 2 to cup 3") in r.stdout, r.stdout
+    assert ("the child imitates (mcs, cups handed back as the demonstration began): shape the hand, grasp cup0, "
+            "carry cup0 to cup1; shape the hand, grasp cup1, carry cup1 to cup2") in r.stdout, r.stdout
     assert "child's structure: cup2[cup1[cup0]] (complete seriation" in r.stdout
     for f in FILES + CHILD_FILES:
         assert (out / f).is_file(), f

@@ -21,8 +21,8 @@ from seriate.episode import ANIMATION_FPS, run_episode
 from seriate.vision import CameraConfig
 from seriate.errors import ConfigError, DataFileError
 
-FIGURE_5 = ("shape the hand, grasp cup 1, carry cup 1 to cup 2; "
-            "shape the hand, grasp cup 2, carry cup 2 to cup 3")
+FIGURE_5 = ("shape the hand, grasp cup0, carry cup0 to cup1; "
+            "shape the hand, grasp cup1, carry cup1 to cup2")
 
 
 @pytest.fixture(scope="module")

@@ -94,8 +94,8 @@ def test_goals_from_a_learned_seriation():
 
 def test_mcs_reproduces_figure_5_order():
     words, states, r = imitate(3, "mcs")
-    assert words == ["shape the hand", "grasp cup 1", "carry cup 1 to cup 2",
-                     "shape the hand", "grasp cup 2", "carry cup 2 to cup 3"]
+    assert words == ["shape the hand", "grasp cup0", "carry cup0 to cup1",
+                     "shape the hand", "grasp cup1", "carry cup1 to cup2"]
     assert states[-1].chain_in_order(cups(3))
     # sequential activation: the grasp node is active only after the hand shaping was satisfied
     assert r.log and max(float(e["V"].max()) for e in r.log) > 0.5

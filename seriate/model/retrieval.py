@@ -252,13 +252,13 @@ class Command:
     t: float = 0.0
 
     def words(self) -> str:
-        """The paper's wording (cup 1 = the smallest)."""
-        n = lambda c: str(int(c[3:]) + 1) if c and c.startswith("cup") and c[3:].isdigit() else str(c)  # noqa: E731
+        """The paper's wording, with the cups named as everywhere else (``urdf/cups/``: cup0 is the
+        smallest), e.g. "shape the hand", "grasp cup0", "carry cup0 to cup1"."""
         if self.action == "shape":
             return "shape the hand"
         if self.action == "grasp":
-            return f"grasp cup {n(self.target)}"
-        return f"carry cup {n(self.target)} to cup {n(self.recipient)}"
+            return f"grasp {self.target}"
+        return f"carry {self.target} to {self.recipient}"
 
 
 # ----------------------------------------------------------------------------- internal simulation

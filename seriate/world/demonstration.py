@@ -3,8 +3,8 @@
 - pairing: one cup into another (the nearest pair, the proximity criterion);
 - pot: two or more cups moved one by one into one cup (the largest);
 - subassembly: a structure of two or more cups built, then moved as a unit into another cup;
-- seriation: all N cups nested in size order, smallest first: cup 1 into cup 2, then cup 2 (with
-  cup 1 inside) into cup 3, ... (the paper's figure 5: "carry cup 1 to cup 2; carry 2 to cup 3").
+- seriation: all N cups nested in size order, smallest first: cup0 into cup1, then cup1 (with
+  cup0 inside) into cup2, ... (the paper's figure 5, which numbers from 1: "carry cup 1 to cup 2; carry 2 to cup 3").
 
 Each move is reach, shape the hand (wrist rotation), grasp (a fixed constraint), lift, carry,
 lower to near the floor of the recipient, release, retract; minimum-jerk segments, the arm

@@ -149,6 +149,9 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"configuration file {str(p)!r} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"configuration file {str(p)!r} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:  # TOML is UTF-8 by its specification
+        raise ConfigError(f"configuration file {str(p)!r} is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
+                          f"at offset {exc.start}); TOML files must be UTF-8") from None
     except OSError as exc:
         raise ConfigError(f"cannot read configuration file {str(p)!r}: {exc.strerror}") from None
 

@@ -45,6 +45,11 @@ def test_bad_toml(tmp_path):
         load_config(f)
     with pytest.raises(ConfigError, match="does not exist"):
         load_config(tmp_path / "missing.toml")
+    f.write_bytes('title = "café"\n[world]\nn_cups = 4\n'.encode("latin-1"))  # not UTF-8
+    with pytest.raises(ConfigError, match=r"not UTF-8 text \(byte 0xe9 at offset 12\)"):
+        load_config(f)
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_config(tmp_path)  # a directory
 
 
 def test_config_command_lists_every_setting_and_checks_files(tmp_path, capsys):
@@ -58,3 +63,7 @@ def test_config_command_lists_every_setting_and_checks_files(tmp_path, capsys):
     bad.write_text("[world]\nn_cups = 9\n")
     assert main(["config", "--config", str(bad)]) == 2
     assert "world.n_cups = 9 is out of range" in capsys.readouterr().err
+    bad.write_bytes(b"[world]\nn_cups = 4  # \xff\n")
+    assert main(["config", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("seriate config: error: ") and "not UTF-8" in err and len(err.splitlines()) == 1

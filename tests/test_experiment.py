@@ -128,6 +128,112 @@ def test_cli_bad_input_exit_code(capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
+def test_progress_is_line_by_line_in_a_log():
+    """Not a terminal: no carriage return, a line every few percent (issue 11)."""
+    err = io.StringIO()
+    ex.run_experiment(small_episode, ("forward", "callback", "mcs"), list(range(20)),
+                      _tmp_csv(), stream=err)
+    text = err.getvalue()
+    assert "\r" not in text
+    lines = text.splitlines()
+    assert 10 <= len(lines) <= 21 and lines[-1].startswith("100.0% 60/60")
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    bar = ex.Progress(3, tty)
+    for k in range(3):
+        bar.step(f"item {k}")
+    bar.finish()
+    assert tty.getvalue().count("\r") == 3 and "3/3" in tty.getvalue()
+
+
+def _tmp_csv():
+    import tempfile
+    from pathlib import Path
+
+    return Path(tempfile.mkdtemp()) / ex.CSV_FILE
+
+
+def test_resume_says_how_many_are_done(tmp_path):
+    path = tmp_path / ex.CSV_FILE
+    ex.run_experiment(small_episode, ("mcs",), [0, 1], path, stream=io.StringIO())
+    err = io.StringIO()
+    ex.run_experiment(small_episode, ("mcs", "forward"), [0, 1, 2], path, stream=err)
+    assert "resuming: 2 of 6 episodes already done" in err.getvalue()
+
+
+def _settings(**changes):
+    from seriate.config import load_config
+
+    over = {"world.n_cups": changes.pop("cups", 3), "camera.source": "ground_truth"}
+    over.update(changes.pop("config", {}))
+    return ex.episode_settings(load_config(None, over), changes.pop("rescramble", False), None)
+
+
+def test_resume_must_match_every_setting(tmp_path):
+    """A resumed folder refuses a run whose settings differ, naming the setting (issue 11)."""
+    ex.check_resume(tmp_path, _settings(), [])
+    assert (tmp_path / ex.SETTINGS_FILE).exists()
+    ex.check_resume(tmp_path, _settings(), [])  # the same settings: resumes
+    with pytest.raises(ConfigError, match=r"was run with cups = 3, this run has 4"):
+        ex.check_resume(tmp_path, _settings(cups=4), [])
+    with pytest.raises(ConfigError, match=r"rescramble = False, this run has True"):
+        ex.check_resume(tmp_path, _settings(rescramble=True), [])
+    with pytest.raises(ConfigError, match=r"configuration model.assemblies.tau = 0.99, this run has 0.95"):
+        ex.check_resume(tmp_path, _settings(config={"model.assemblies.tau": 0.95}), [])
+    old = __import__("json").loads((tmp_path / ex.SETTINGS_FILE).read_text())
+    old["code version"] = "0123456789abcdef"
+    (tmp_path / ex.SETTINGS_FILE).write_text(__import__("json").dumps(old))
+    with pytest.raises(ConfigError, match=r"code version = '0123456789abcdef'"):
+        ex.check_resume(tmp_path, _settings(), [])
+    # a folder of an earlier version (no settings file): its rows say the cups
+    legacy = tmp_path / "legacy"
+    rows = [{k: str(v) for k, v in small_episode("mcs", 0, n=5).items()}]
+    with pytest.raises(ConfigError, match="cups = 5, this run has cups = 3"):
+        ex.check_resume(legacy, _settings(), rows)
+
+
+def _stream(path, n_cups):
+    import numpy as np
+
+    from seriate.vision.frame import FeatureFrame
+    from seriate.vision.stream import save_stream
+
+    ids = tuple(f"cup{k}" for k in range(n_cups)) + ("caretaker.right_hand",)
+    n = len(ids)
+    frame = FeatureFrame(0.0, ids, ("cup",) * n_cups + ("hand",), np.ones(n, bool), np.zeros((n, 6, 3)),
+                         np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, bool), np.zeros((n, 3)))
+    return save_stream(path, [frame])
+
+
+def test_stream_with_other_cups_refused_up_front(tmp_path, capsys):
+    """--stream recorded with 5 cups plus --cups 3: refused before any episode (issue 11)."""
+    from seriate.cli import main
+
+    stream = _stream(tmp_path / "five.npz", 5)
+    assert ex.stream_cups(str(stream)) == 5
+    out = tmp_path / "run"
+    assert main(["experiment", "--stream", str(stream), "--cups", "3", "-K", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "recorded with 5 cups, not --cups 3" in err and len(err.strip().splitlines()) == 1
+    assert not (out / ex.CSV_FILE).exists()
+
+
+def test_cli_resume_refuses_other_cups(tmp_path, capsys):
+    """The command refuses before running anything when --out holds another setting's episodes."""
+    from seriate.cli import main
+
+    out = tmp_path / "run"
+    ex.check_resume(out, _settings(cups=3), [])
+    assert main(["experiment", "--cups", "4", "--source", "ground_truth", "-K", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "was run with cups = 3, this run has 4" in err
+    assert not (out / ex.CSV_FILE).exists()
+
+
 # -- issue 6's acceptance runs (live episodes, ~15 min on 2 cores): SERIATE_ACCEPTANCE=1 ----------
 @pytest.mark.skipif(not __import__("os").environ.get("SERIATE_ACCEPTANCE"),
                     reason="acceptance-size runs (20 live episodes each): set SERIATE_ACCEPTANCE=1")

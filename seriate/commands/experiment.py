@@ -7,7 +7,12 @@ synced), so an interrupted experiment loses no finished episode; ``--resume`` (o
 with the same ``--out``) skips the (model, seed) pairs already in the file. At the end a table
 per model gives the frequency of each method (share of combining acts), of each criterion
 (share of choices) and of complete seriation (share of episodes); it is also written to
-``tables.txt``. Progress goes to stderr.
+``tables.txt``. Progress goes to stderr (a bar on a terminal, a line every 5 % in a log).
+
+A resumed folder must have been run with the same settings that shape an episode (cups, frame
+source, rescramble, stream, the whole configuration and the code version, kept in
+``settings.json``); a difference is refused naming the setting. A ``--stream`` decides the
+number of cups; a ``--cups`` that differs from it is refused before any episode runs.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from typing import Callable, Iterable, TextIO
 
 from ..analysis import CRITERIA, METHODS
 from ..errors import ConfigError, DataFileError, SeriateError
+from ..sweep.progress import Progress  # noqa: F401  (a bar on a terminal, lines in a log)
 
 HELP = "K imitation episodes per retrieval model over random layouts; strategy tables and CSV"
 MODELS = ("forward", "callback", "mcs")
@@ -108,29 +114,83 @@ class RowWriter:
 
 
 # ------------------------------------------------------------------------------------ progress
-class Progress:
-    """A one-line progress bar on a text stream (stderr): done/total, current item, ETA."""
 
-    def __init__(self, total: int, stream: TextIO = sys.stderr, width: int = 30):
-        self.total, self.stream, self.width = total, stream, width
-        self.done = 0
-        self.t0 = time.perf_counter()
 
-    def show(self, label: str) -> None:
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(round(frac * self.width))
-        el = time.perf_counter() - self.t0
-        eta = f"{el / self.done * (self.total - self.done):.0f}s" if self.done else "?"
-        self.stream.write(f"\r[{bar:<{self.width}}] {self.done}/{self.total} {label:<24} ETA {eta}  ")
-        self.stream.flush()
+# ------------------------------------------------------------------------------------- resume
+SETTINGS_FILE = "settings.json"
 
-    def step(self, label: str) -> None:
-        self.done += 1
-        self.show(label)
 
-    def finish(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
+def episode_settings(cfg, rescramble: bool, stream: str | None) -> dict:
+    """Every setting that shapes an episode of this experiment (compared when it resumes)."""
+    from ..sweep.version import code_version
+
+    return {"cups": cfg.world.n_cups, "source": cfg.camera.source, "rescramble": bool(rescramble),
+            "stream": _stream_id(stream), "code version": code_version(), "configuration": cfg.to_dict()}
+
+
+def _stream_id(stream: str | None) -> str | None:
+    if stream is None:
+        return None
+    import hashlib
+
+    return f"{Path(stream).name} (sha256 {hashlib.sha256(Path(stream).read_bytes()).hexdigest()[:16]})"
+
+
+def _first_difference(old, new, prefix: str = "") -> tuple[str, object, object] | None:
+    if isinstance(old, dict) and isinstance(new, dict):
+        for k in [*new, *(k for k in old if k not in new)]:  # the named settings before the configuration
+            d = _first_difference(old.get(k), new.get(k), f"{prefix}{'.' if prefix else ''}{k}")
+            if d is not None:
+                return d
+        return None
+    if isinstance(old, (list, tuple)) and isinstance(new, (list, tuple)):
+        old, new = list(old), list(new)
+    return None if old == new else (prefix, old, new)
+
+
+def check_resume(folder: Path, settings: dict, rows: list[dict]) -> None:
+    """Refuse to resume ``folder`` when a setting that shapes an episode differs from its first
+    run's (ConfigError naming the setting); record the settings of a new folder."""
+    import json
+
+    path = folder / SETTINGS_FILE
+    old = None
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise DataFileError(f"cannot read {str(path)!r}: {exc}") from None
+    elif rows:  # a folder of an earlier version: its rows say the cups and rescramble
+        for r in rows:
+            for name, col, want in (("cups", "n_cups", str(settings["cups"])),
+                                    ("rescramble", "rescramble", str(settings["rescramble"]))):
+                if r.get(col) and r[col] != want:
+                    raise ConfigError(f"--out {str(folder)!r} holds episodes run with {name} = {r[col]}, "
+                                      f"this run has {name} = {want}: use another --out folder")
+    if old is not None:
+        d = _first_difference(old, settings)
+        if d is not None:
+            name, a, b = d
+            what = name if name in ("cups", "source", "rescramble", "stream", "code version") else \
+                "configuration " + name.removeprefix("configuration.")
+            raise ConfigError(f"--out {str(folder)!r} was run with {what} = {a!r}, this run has {b!r}: "
+                              f"a resumed experiment must match every setting that shapes an episode; "
+                              f"use another --out folder")
+        return
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".part")
+        tmp.write_text(json.dumps(settings, indent=1, sort_keys=True))
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise SeriateError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+
+
+def stream_cups(stream: str) -> int:
+    """The number of cups in a recorded FeatureFrame stream (DataFileError if unreadable)."""
+    from ..vision.stream import read_meta
+
+    return sum(1 for k in read_meta(stream)["kinds"] if k == "cup")
 
 
 # -------------------------------------------------------------------------------------- running
@@ -139,7 +199,11 @@ def run_experiment(episode: EpisodeFn, models: Iterable[str], seeds: list[int], 
     """Run ``episode(model, seed)`` for every pair not yet in ``csv_path``; return all rows."""
     rows = read_rows(csv_path)
     have = {(r["model"], int(r["seed"])) for r in rows}
+    models = tuple(models)
     todo = [(m, s) for s in seeds for m in models if (m, s) not in have]  # a seed's models together
+    total = len(seeds) * len(models)
+    if len(todo) < total:
+        stream.write(f"resuming: {total - len(todo)} of {total} episodes already done\n")
     bar = Progress(len(todo), stream)
     writer = RowWriter(csv_path)
     try:
@@ -150,7 +214,7 @@ def run_experiment(episode: EpisodeFn, models: Iterable[str], seeds: list[int], 
             row.setdefault("seed", s)
             writer.write(row)
             rows.append({k: str(row.get(k, "")) for k in COLUMNS})
-            bar.step(f"{m} seed {s}")
+            bar.step(f"{m} seed {s}", error=bool(row.get("error")))
     finally:
         writer.close()
         bar.finish()
@@ -221,13 +285,19 @@ def run(args) -> int:
             import matplotlib  # noqa: F401
         except ImportError:
             raise SeriateError("--figures needs matplotlib: pip install 'seriate[plots]'") from None
+    cups = args.cups
     if args.stream is not None:
-        from ..vision.stream import read_meta
-
-        read_meta(args.stream)  # a missing or truncated file: DataFileError before any episode
-    cfg = load_config(args.config, {"world.n_cups": args.cups, "camera.source": args.source})
+        # a missing or truncated file: DataFileError before any episode; its cups decide
+        n = stream_cups(args.stream)
+        if cups is not None and cups != n:
+            raise ConfigError(f"--stream {args.stream!r} was recorded with {n} cups, not --cups {cups}: "
+                              f"leave out --cups or give --cups {n}")
+        cups = n
+    cfg = load_config(args.config, {"world.n_cups": cups, "camera.source": args.source})
     folder = Path(args.out) if args.out else Path("runs") / time.strftime("experiment-%Y%m%d-%H%M%S")
     seeds = list(range(args.seed_base, args.seed_base + k))
+    check_resume(folder, episode_settings(cfg, args.rescramble or args.stream is not None, args.stream),
+                 read_rows(folder / CSV_FILE))
 
     cache: dict = {}
 

@@ -23,8 +23,10 @@ def test_child_layout_keeps_the_array_in_reach(n):
         check_layout(area, xy)
         x0, x1, y0, y1 = cups_area(area)
         assert np.all((xy[:, 0] > x0) & (xy[:, 0] < x1) & (xy[:, 1] > y0) & (xy[:, 1] < y1))
-        # turned by 180 degrees: the caretaker's right-most cup (least Y) is the child's right-most (most Y)
-        assert np.argmin(demo[:, 1]) == np.argmax(xy[:, 1]) or n > 3
+        # turned by 180 degrees: the caretaker's right-most cup (least Y) is the child's right-most
+        # (most Y), and so on along the whole row (not a fresh random layout)
+        assert np.argmin(demo[:, 1]) == np.argmax(xy[:, 1])
+        assert list(np.argsort(-demo[:, 1])) == list(np.argsort(xy[:, 1])), (demo, xy)
         again = child_layout(cfg.world, icfg, demo, rescramble=True, seed=seed)
         check_layout(area, again)
         assert not np.allclose(again, xy)

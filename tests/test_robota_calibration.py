@@ -71,6 +71,38 @@ def test_validation_names_the_field():
     assert from_dict(good) == load_calibration(SHIPPED)
 
 
+def test_rad_per_count_limits():
+    """rad_per_count lies in [2 pi/65536, 2 pi/1024] (a turn read with 16 to 10 bits), ends included."""
+    import math
+
+    good = json.loads(SHIPPED.read_text())
+    for value, ok in [(2 * math.pi / 65536, True), (2 * math.pi / 1024, True), (2 * math.pi / 4096, True),
+                      (2 * math.pi / 65536 * 0.999, False), (2 * math.pi / 1024 * 1.001, False),
+                      (360 / 4096, False),  # degrees per count, not radians
+                      (0, False), (-0.0015, False), (float("inf"), False), (True, False), ("0.0015", False)]:
+        d = json.loads(json.dumps(good))
+        d["joints"][2]["rad_per_count"] = value
+        if ok:
+            assert from_dict(d).joints[2].rad_per_count == pytest.approx(float(value))
+        else:
+            with pytest.raises(CalibrationError, match=r"joints\[2\] \(shoulder_rotation\) rad_per_count must be a number of radians in \[9.587e-05, 0.006136\]"):
+                from_dict(d)
+
+
+def test_urdf_joint_order_is_the_kinematic_models(tmp_path):
+    from seriate.control.robot_model import RobotModel
+    from seriate.robota_driver.calibration import robota_urdf_path, urdf_joint_names
+
+    assert urdf_joint_names() == tuple(RobotModel.from_urdf(robota_urdf_path()).joint_names) == ROBOTA_JOINTS
+    # the order is the chain's, root to tip, not the order the <joint> elements appear in the file
+    text = robota_urdf_path().read_text()
+    start = text.index('<joint name="shoulder_flexion"')
+    end = text.index("</joint>", start) + len("</joint>")
+    moved = text[:start] + text[end:].replace("</robot>", text[start:end] + "\n</robot>")
+    (tmp_path / "moved.urdf").write_text(moved)
+    assert urdf_joint_names(tmp_path / "moved.urdf") == ROBOTA_JOINTS
+
+
 def test_atomic_write_keeps_the_old_file_on_failure(tmp_path, monkeypatch):
     cal = load_calibration(SHIPPED)
     out = tmp_path / "cal.json"

@@ -336,3 +336,94 @@ def test_torque_lost_without_a_request_stops_the_stream(server, cal):
                 s.torque = False
         with pytest.raises(RobotaDeviceFault, match="torque went off on joints \\[0, 1, 2, 3, 4\\]"):
             arm.command(arm.state.q)
+
+
+# --- the calibration's records against the URDF, checked before anything is written ----------
+
+_WRITES = {P.Command.SET_GOALS, P.Command.TORQUE, P.Command.SET_LIMITS, P.Command.SET_WATCHDOG,
+           P.Command.CLEAR_FAULT, P.Command.EMERGENCY_STOP}
+
+
+class _Recording(RobotaEmulator):
+    """The emulator, keeping the command of every request it handles."""
+
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self.seen = []
+
+    def _handle(self, frame):
+        self.seen.append(frame.command)
+        super()._handle(frame)
+
+    def writes(self):
+        return [P.Command(c).name for c in self.seen if c in _WRITES]
+
+
+def _reordered(tmp_path, change, name):
+    d = json.loads(CAL_FILE.read_text())
+    change(d["joints"])
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps(d))
+    return path
+
+
+def test_permuted_or_misnamed_calibration_refused_before_any_write(cal, tmp_path):
+    def swap(js):  # the issue's file: shoulder_rotation's and elbow_flexion's records swapped
+        js[2], js[3] = js[3], js[2]
+
+    def rotate(js):
+        js.append(js.pop(0))
+
+    cases = {
+        "swapped": (swap, "record 2 is 'elbow_flexion' but joint 2 of .*robota_arm.urdf is 'shoulder_rotation'"),
+        "rotated": (rotate, "out of order: record 0 is 'shoulder_abduction'"),
+        "misnamed": (lambda js: js[3].update(name="elbow"), r"records \['elbow'\] name no joint of"),
+        "repeated": (lambda js: js[4].update(name="elbow_flexion"), "joint names repeat"),
+    }
+    emu = _Recording()
+    with PtyServer(emu) as srv:
+        limits0 = emu.limits
+        for name, (change, msg) in cases.items():
+            path = _reordered(tmp_path, change, name)
+            with pytest.raises(CalibrationError, match=msg):  # the constructor: the port is not even opened
+                RobotaDriver(srv.path, calibration=path)
+            assert emu.seen == [], name
+            with RobotaDriver(srv.path) as arm:  # the API on a connected arm
+                emu.seen.clear()
+                for bad in _file_and_object(path):
+                    with pytest.raises(CalibrationError, match=msg):
+                        arm.set_calibration(bad)
+                assert arm.calibration is None and emu.writes() == [], name
+                with pytest.raises(CalibrationError, match="torque stays off"):
+                    arm.torque_on()
+                assert emu.writes() == [] and emu.limits == limits0 and emu.torque_mask == 0
+            emu.seen.clear()
+        with pytest.raises(AttributeError):  # no way around the check
+            RobotaDriver(srv.path).calibration = cal
+        emu.seen.clear()
+        with RobotaDriver(srv.path, calibration=CAL_FILE) as arm:  # the right file still goes through
+            assert emu.writes() == ["SET_WATCHDOG", "SET_LIMITS"] and emu.limits == cal.raw_limits
+            arm.torque_on()
+
+
+def _file_and_object(path):
+    """The file, and a RobotaCalibration built from it (field checks only) as API users may pass."""
+    from seriate.robota_driver.calibration import from_dict
+
+    try:
+        return [path, from_dict(json.loads(path.read_text()))]
+    except CalibrationError:  # from_dict itself refuses repeated names
+        return [path]
+
+
+def test_calibration_for_another_urdf_is_refused(cal, tmp_path, server):
+    urdf = tmp_path / "other.urdf"
+    text = (calibration_dir().parent / "urdf" / "robota_arm.urdf").read_text()
+    urdf.write_text(text.replace('"wrist_rotation"', '"wrist_pronation"'))
+    with pytest.raises(CalibrationError, match=r"records \['wrist_rotation'\] name no joint of .*other.urdf"):
+        RobotaDriver(server.path, calibration=cal, urdf=urdf)
+    from seriate.errors import ModelFileError
+
+    with pytest.raises(ModelFileError, match="does not exist"):
+        RobotaDriver(server.path, calibration=cal, urdf=tmp_path / "none.urdf")
+    assert server.emulator.torque_mask == 0

@@ -7,8 +7,10 @@ A calibration file is JSON::
                  "direction": 1, "rad_per_count": 0.0015339807878856412}, ...]}
 
 with, per joint, q = direction * (raw - raw_zero) * rad_per_count [rad]. Loading checks every
-field (raw_min < raw_max, raw_zero inside, direction +-1, rad_per_count > 0) and
-:meth:`RobotaCalibration.check_device` that it belongs to the connected device.
+field (raw_min < raw_max, raw_zero inside, direction +-1, rad_per_count within
+:data:`RAD_PER_COUNT_RANGE`); :meth:`RobotaCalibration.check_urdf` that its records name the
+arm's joints in URDF order (:func:`urdf_joint_names`) and :meth:`RobotaCalibration.check_device`
+that it belongs to the connected device.
 """
 
 from __future__ import annotations
@@ -17,18 +19,63 @@ import json
 import math
 import os
 import tempfile
+import xml.etree.ElementTree as ET
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..paths import calibration_dir
+from ..errors import ModelFileError
+from ..paths import calibration_dir, urdf_dir
 from .errors import CalibrationError
 from .protocol import RAW_MAX
 
 FORMAT = "seriate-robota-calibration"
 VERSION = 1
 _JOINT_KEYS = ("name", "raw_min", "raw_max", "raw_zero", "direction", "rad_per_count")
+# [rad] per count: a full turn read with 16 bits (2 pi / 65536) to 10 bits (2 pi / 1024). The
+# emulator's 12-bit encoders give 2 pi / 4096 = 0.00153; degrees per count (0.088 for 12 bits)
+# are refused, as is anything that would make 4096 counts more than 4 turns.
+RAD_PER_COUNT_RANGE = (2 * math.pi / 65536, 2 * math.pi / 1024)
+
+
+def robota_urdf_path() -> Path:
+    """The arm's URDF, whose actuated joints (in order) a calibration must list."""
+    return urdf_dir() / "robota_arm.urdf"
+
+
+def urdf_joint_names(urdf: str | os.PathLike | None = None) -> tuple[str, ...]:
+    """Names of the URDF's actuated (non-fixed) joints, root to tip, children in file order.
+
+    This is the order of the kinematic model (seriate.control.robot_model) and of a calibration's
+    records. Raises ModelFileError if the file is missing or not a URDF.
+    """
+    path = Path(urdf) if urdf is not None else robota_urdf_path()
+    try:
+        root = ET.parse(path).getroot()
+    except FileNotFoundError:
+        raise ModelFileError(f"the arm's URDF {str(path)!r} does not exist (run tools/generate_urdf.py)") from None
+    except (OSError, ET.ParseError) as exc:
+        raise ModelFileError(f"cannot read the arm's URDF {str(path)!r}: {exc}") from None
+    joints = []  # (name, type, parent link, child link), file order
+    for j in root.findall("joint"):
+        parent, child = j.find("parent"), j.find("child")
+        if not j.get("name") or parent is None or child is None:
+            raise ModelFileError(f"{str(path)!r}: a <joint> lacks its name, <parent> or <child>")
+        joints.append((j.get("name"), j.get("type", ""), parent.get("link"), child.get("link")))
+    children = {c for _, _, _, c in joints}
+    order: list[str] = []
+
+    def walk(link: str) -> None:  # depth first from the root link, children in file order
+        for name, kind, parent, child in joints:
+            if parent == link:
+                if kind != "fixed":
+                    order.append(name)
+                walk(child)
+
+    for link in dict.fromkeys(p for _, _, p, _ in joints if p not in children):
+        walk(link)
+    return tuple(order)
 
 
 @dataclass(frozen=True)
@@ -95,6 +142,21 @@ class RobotaCalibration:
         if n_joints != self.n_joints:
             raise CalibrationError(f"{source} has {self.n_joints} joints but the arm has {n_joints}")
 
+    def check_urdf(self, joint_names, source: str = "calibration", urdf: str = "the arm's URDF") -> None:
+        """Raise CalibrationError unless the records name ``joint_names`` one each, in that order."""
+        want, got = list(joint_names), [j.name for j in self.joints]
+        if got == want:
+            return
+        if len(got) != len(want):
+            raise CalibrationError(f"{source} has {len(got)} joints but the arm has {len(want)} in {urdf}: {want}")
+        unknown = [n for n in got if n not in want]
+        if unknown:
+            raise CalibrationError(f"{source}: joint records {unknown} name no joint of {urdf}; its joints, in order: {want}")
+        i = next(k for k, (g, w) in enumerate(zip(got, want)) if g != w)
+        raise CalibrationError(
+            f"{source}: joint records are out of order: record {i} is {got[i]!r} but joint {i} of {urdf} is "
+            f"{want[i]!r}; one record per joint in URDF order: {want}")
+
     def to_dict(self) -> dict:
         return {"format": FORMAT, "version": self.version, "device_id": self.device_id,
                 "joints": [asdict(j) for j in self.joints]}
@@ -144,8 +206,11 @@ def from_dict(data, source: str = "calibration") -> RobotaCalibration:
             raise CalibrationError(f"{source}: {where} ({name}) raw_zero {zero} is outside its range {lo}..{hi}")
         if direction not in (1, -1):
             raise CalibrationError(f"{source}: {where} ({name}) direction must be 1 or -1, got {direction}")
-        if isinstance(rpc, bool) or not isinstance(rpc, (int, float)) or not math.isfinite(rpc) or not 0 < rpc < 0.1:
-            raise CalibrationError(f"{source}: {where} ({name}) rad_per_count must be a number in (0, 0.1) rad, got {rpc!r}")
+        rlo, rhi = RAD_PER_COUNT_RANGE
+        if isinstance(rpc, bool) or not isinstance(rpc, (int, float)) or not math.isfinite(rpc) or not rlo <= rpc <= rhi:
+            raise CalibrationError(
+                f"{source}: {where} ({name}) rad_per_count must be a number of radians in [{rlo:.4g}, {rhi:.4g}] "
+                f"(2 pi/65536 .. 2 pi/1024: a turn read with 16 to 10 bits), got {rpc!r}")
         out.append(JointCalibration(name, lo, hi, zero, direction, float(rpc)))
     names = [j.name for j in out]
     if len(set(names)) != len(names):

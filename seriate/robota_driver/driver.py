@@ -23,11 +23,12 @@ import termios
 import threading
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from . import protocol as P
-from .calibration import RobotaCalibration, load_calibration
+from .calibration import RobotaCalibration, load_calibration, robota_urdf_path, urdf_joint_names
 from .config import RobotaConfig
 from .errors import (
     CalibrationError,
@@ -69,12 +70,17 @@ class RobotaDriver:
         port,
         calibration: RobotaCalibration | str | os.PathLike | None = None,
         config: RobotaConfig | None = None,
+        urdf: str | os.PathLike | None = None,
     ) -> None:
         """Open ``port`` (a device path, a pyserial URL, or a port object), ping, set the watchdog.
 
-        With a calibration, check that it is for this device and write its limits to the device.
+        With a calibration, check it before anything is written to the device (its file, that its
+        records name the joints of ``urdf`` - default urdf/robota_arm.urdf - in order, that it is
+        for this device), then write its limits to the device.
         """
         self.config = config or RobotaConfig()
+        self.urdf = Path(urdf) if urdf is not None else robota_urdf_path()
+        self._joint_names: tuple[str, ...] | None = None
         self._lock = threading.RLock()
         self._seq = 0
         self._deframer = P.Deframer()
@@ -85,8 +91,9 @@ class RobotaDriver:
         self._closed = False
         self.fault_latched = False
         self._torque_expected = 0  # joints the driver switched torque on for
-        self.calibration: RobotaCalibration | None = None
+        self._calibration: RobotaCalibration | None = None
         self.state: RobotaState | None = None
+        cal = self._checked_calibration(calibration) if calibration is not None else None  # before the port opens
         self._port = self._open(port)
         self.port_name = str(getattr(self._port, "port", port))
         try:
@@ -94,9 +101,11 @@ class RobotaDriver:
             if self.info.protocol != P.PROTOCOL_VERSION:
                 raise RobotaDeviceFault(f"the arm on {self.port_name} speaks protocol {self.info.protocol}; this driver speaks {P.PROTOCOL_VERSION}")
             self.read_state()
+            if cal is not None:
+                cal.check_device(self.info.device_id, self.info.n_joints)  # before the first write
             self.set_watchdog(self.config.watchdog_period)
-            if calibration is not None:
-                self.set_calibration(calibration)
+            if cal is not None:
+                self.set_calibration(cal)
         except BaseException:
             self._close_port()
             raise
@@ -250,15 +259,37 @@ class RobotaDriver:
         """Store joint limits [count] on the device (it refuses while torque is on)."""
         self._transact(P.Command.SET_LIMITS, P.pack_limits(limits))
 
+    @property
+    def calibration(self) -> RobotaCalibration | None:
+        """The adopted calibration (set only through :meth:`set_calibration`, which checks it)."""
+        return self._calibration
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The arm's joints in URDF order (from ``self.urdf``): what a calibration must list."""
+        if self._joint_names is None:
+            self._joint_names = urdf_joint_names(self.urdf)
+        return self._joint_names
+
+    def _checked_calibration(self, calibration: RobotaCalibration | str | os.PathLike) -> RobotaCalibration:
+        """Load (if a path) and check against the URDF: no I/O on the port."""
+        if isinstance(calibration, RobotaCalibration):
+            cal, source = calibration, "calibration"
+        else:
+            cal, source = load_calibration(calibration), f"calibration file {os.fspath(calibration)!r}"
+        cal.check_urdf(self.joint_names, source, urdf=str(self.urdf))
+        return cal
+
     def set_calibration(self, calibration: RobotaCalibration | str | os.PathLike) -> None:
-        """Adopt a calibration: check it is this device's, then store its limits on the device."""
-        cal = calibration if isinstance(calibration, RobotaCalibration) else load_calibration(calibration)
+        """Adopt a calibration: check its records against the URDF (names, one per joint, in
+        order) and that it is this device's, and only then store its limits on the device."""
+        cal = self._checked_calibration(calibration)
         cal.check_device(self.info.device_id, self.info.n_joints)
         if self.device_limits() != cal.raw_limits:
             if self.read_state().torque_mask:
                 raise CalibrationError("the device's joint limits differ from the calibration and torque is on; switch torque off first")
             self.set_device_limits(cal.raw_limits)
-        self.calibration = cal
+        self._calibration = cal
         self.read_state()
 
     def _require_calibration(self) -> RobotaCalibration:

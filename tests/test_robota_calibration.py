@@ -229,3 +229,39 @@ def test_console_closed_abandons_the_calibration(server):
     with RobotaDriver(server.path) as arm:
         with pytest.raises(CalibrationError, match="no answer from the console"):
             C.calibrate(arm, C.ConsoleOperator(show=lambda s: None, ask=closed), ROBOTA_JOINTS)
+
+
+def _emulator_process(link):
+    proc = subprocess.Popen([sys.executable, "-m", "seriate", "robota-emulator", "--link", str(link)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip().startswith("/dev/pts/")
+    return proc
+
+
+def test_tool_verify_only_without_a_console_stops_cleanly(tmp_path):
+    """stdin not a terminal (/dev/null): one error line, exit 2, the arm never moved."""
+    r = subprocess.run([sys.executable, str(REPO / "tools" / "calibrate_robota.py"), "--port", "emulator",
+                        "--verify-only", str(SHIPPED)], stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.splitlines() == [r.stderr.strip()] and "Traceback" not in r.stderr
+    assert r.stderr.startswith("calibrate_robota: error: no answer from the console (EOFError) to 'Torque goes on")
+    link = tmp_path / "robota"  # the same on an arm that outlives the tool: nothing moved, torque off
+    emu = _emulator_process(link)
+    try:
+        r = subprocess.run([sys.executable, str(REPO / "tools" / "calibrate_robota.py"), "--port", str(link),
+                            "--verify-only", str(SHIPPED)], stdin=subprocess.DEVNULL, capture_output=True,
+                           text=True, timeout=60)
+        assert r.returncode == 2 and "no answer from the console" in r.stderr
+        with RobotaDriver(str(link)) as arm:
+            s = arm.read_state()
+            assert s.torque_mask == 0 and s.faults == 0
+            assert s.raw.astype(int).tolist() == [spec.start for spec in ROBOTA_SERVOS]
+        r = subprocess.run([sys.executable, str(REPO / "tools" / "calibrate_robota.py"), "--port", str(link),
+                            "--verify-only", str(SHIPPED), "--settle", "0.2"], input="y\n", capture_output=True,
+                           text=True, timeout=60)  # an answer piped in is an answer
+        assert r.returncode == 0, r.stderr
+        assert "max |error|" in r.stdout
+    finally:
+        emu.terminate()
+        emu.communicate(timeout=10)

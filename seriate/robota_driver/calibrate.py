@@ -78,7 +78,15 @@ class ConsoleOperator:
         self._until_enter(f"From the zero pose, move joint {joint + 1} ({name}) about 20 degrees in its positive direction and hold it", sample)
 
     def confirm(self, question: str) -> bool:
-        return self.ask(question + " [Y/n] ").strip().lower() in ("", "y", "yes")
+        """Yes (Enter, y, yes) or no; a closed or non-interactive console (EOF) is neither."""
+        try:
+            answer = self.ask(question + " [Y/n] ")
+        except (EOFError, OSError) as exc:  # stdin closed, /dev/null, a pipe that ended
+            self.show("")  # end the prompt's line
+            raise CalibrationError(
+                f"no answer from the console ({type(exc).__name__}) to {question!r}; stopped there, torque "
+                "off (answer at a terminal, or pipe the answer in)") from None
+        return answer.strip().lower() in ("", "y", "yes")
 
 
 class EmulatorOperator:

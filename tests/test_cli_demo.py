@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from seriate.paths import urdf_dir
@@ -52,7 +53,21 @@ def test_demo_is_the_whole_episode(tmp_path):
     demo_moves = json.loads((out / "demo_motor_targets.json").read_text())
     assert [(m["target"], m["recipient"]) for m in child_moves] == [("cup0", "cup1"), ("cup1", "cup2")]
     assert [(m["target"], m["recipient"]) for m in demo_moves] == [("cup0", "cup1"), ("cup1", "cup2")]
-    assert child_moves != demo_moves  # the child's cups stood where it was handed them
+    # the child's cups stood where it was handed them: the demonstration's initial array turned
+    # into the child's area (not where the caretaker's stood)
+    from seriate.config import Config
+    from seriate.configbase import update
+    from seriate.imitation.layout import child_layout
+
+    cfg = update(Config(), s["config"])
+    demo_xy = np.array([s["initial_state"]["cups"][f"cup{k}"]["position"][:2] for k in range(3)])
+    handed = dict(zip(("cup0", "cup1", "cup2"), child_layout(cfg.world, cfg.imitation, demo_xy)))
+    at_start = dict(zip(("cup0", "cup1", "cup2"), demo_xy))
+    for moves, where in ((child_moves, handed), (demo_moves, at_start)):
+        for m in moves:
+            for cup, xyz in ((m["target"], m["target_xyz"]), (m["recipient"], m["recipient_xyz"])):
+                assert np.linalg.norm(np.array(xyz[:2]) - where[cup]) < 0.005, (cup, xyz, where[cup])
+    assert min(np.linalg.norm(handed[c] - at_start[c]) for c in handed) > 0.1
     assert main(["run", "--robot", "robota", "--port", "emulator", "--from", str(out)]) == 0
     assert json.loads((out / "robota_run.json").read_text())["reached"] == 12
 
@@ -69,10 +84,20 @@ def test_same_seed_gives_bit_identical_logs(tmp_path):
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
 
 
-def test_caretaker_alone_default_run_folder_and_gui_without_display(tmp_path):
-    r = seriate("demo", "--cups", "2", "--gui", "--no-imitation", cwd=tmp_path)
+DEAD_DISPLAY = ":987"  # an X display with no server behind it (checked below)
+
+
+@pytest.mark.parametrize("display, why", [(None, "DISPLAY is not set"),
+                                          (DEAD_DISPLAY, f"cannot connect to the X server at DISPLAY={DEAD_DISPLAY}")])
+def test_caretaker_alone_default_run_folder_and_gui_without_display(tmp_path, display, why):
+    """--gui with no display, or with DISPLAY naming no X server (where PyBullet's GUI would end
+    the process): the demonstration runs headless, and says so."""
+    if display and Path(f"/tmp/.X11-unix/X{display[1:]}").exists():
+        pytest.skip(f"an X server listens at {display}")
+    env = {"DISPLAY": display} if display else None
+    r = seriate("demo", "--cups", "2", "--gui", "--no-imitation", cwd=tmp_path, env=env)
     assert r.returncode == 0, r.stderr
-    assert "no display" in r.stdout and "child" not in r.stdout
+    assert f"seriate demo: no display ({why}); running headless" in r.stdout and "child" not in r.stdout
     (folder,) = (tmp_path / "runs").iterdir()
     s = json.loads((folder / "summary.json").read_text())
     assert s["child"] is None and s["outcome"]["matches"]
@@ -134,3 +159,18 @@ def test_bad_input_one_line_exit_2(tmp_path, args, env, needle):
     assert len(lines) == 1, r.stderr
     assert needle in lines[0]
     assert "Traceback" not in r.stderr
+
+
+def test_scene_gui_without_a_working_display_is_one_error(monkeypatch):
+    from seriate.config import load_config
+    from seriate.world.display import display_problem
+    from seriate.world.scene import SceneError, build_scene
+
+    monkeypatch.setenv("DISPLAY", DEAD_DISPLAY)
+    if Path(f"/tmp/.X11-unix/X{DEAD_DISPLAY[1:]}").exists():
+        pytest.skip(f"an X server listens at {DEAD_DISPLAY}")
+    assert display_problem() == f"cannot connect to the X server at DISPLAY={DEAD_DISPLAY}"
+    with pytest.raises(SceneError, match=r"no display \(cannot connect to the X server at DISPLAY=:987\)"):
+        build_scene(load_config(overrides={"world.n_cups": 2}).world, gui=True)
+    monkeypatch.delenv("DISPLAY")
+    assert display_problem() == "DISPLAY is not set"

@@ -20,7 +20,6 @@ printed and stored (``summary.json`` ``child.complete``).
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -82,6 +81,7 @@ def _can_draw() -> bool:
 def run(args) -> int:
     from ..config import load_config
     from ..episode import Timings, demonstrate, describe_forest, run_episode
+    from ..world.display import display_problem
 
     cfg = load_config(args.config, {
         "world.n_cups": args.cups, "demo.strategy": args.strategy, "world.seed": args.seed,
@@ -89,8 +89,9 @@ def run(args) -> int:
         "camera.source": args.source,
     })
     gui = bool(args.gui)
-    if gui and not os.environ.get("DISPLAY"):
-        print("seriate demo: no display (DISPLAY is not set); running headless")
+    why = display_problem() if gui else None  # e.g. DISPLAY not set, or no X server behind it
+    if why:
+        print(f"seriate demo: no display ({why}); running headless")
         gui = False
     imitation = not args.no_imitation
     figures = imitation and _can_draw()

@@ -15,7 +15,6 @@ The scene never renders (the vision package does).
 from __future__ import annotations
 
 import math
-import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +26,7 @@ from ..errors import ModelFileError, SeriateError
 from ..paths import urdf_dir
 from ..robots import EYE_LINK, HAND_LINK, HUMANOID_JOINTS, PALM_LINK, CupSpec, cup_spec
 from .config import WorldConfig
+from .display import display_problem
 
 ROBOTS = ("caretaker", "child")
 SIDES = ("left", "right")
@@ -355,8 +355,9 @@ def build_scene(cfg: WorldConfig, gui: bool = False, cup_positions: np.ndarray |
     if cup_positions is None:
         cup_positions = make_layout(cfg)
     cup_positions = np.asarray(cup_positions, dtype=float)
-    if gui and not os.environ.get("DISPLAY"):
-        raise SceneError("no display (DISPLAY is not set): cannot open the PyBullet GUI")
+    why = display_problem() if gui else None
+    if why:
+        raise SceneError(f"no display ({why}): cannot open the PyBullet GUI")
 
     client = p.connect(p.GUI if gui else p.DIRECT)
     if client < 0:

@@ -5,7 +5,10 @@ Reads ``RUN_FOLDER/motor_targets.json`` (the latest folder under ``runs/`` that 
 solves IK on urdf/robota_arm.urdf with the QP controller and streams joint targets at
 ``robota.rate`` (100 Hz), logging the state read back into ``robota_log.npz``/``.csv`` and a
 summary into ``robota_run.json`` in the run folder. ``--port emulator`` starts an emulated arm on
-a pseudo-terminal in this process. Torque goes off at the end, on any error and on Ctrl-C.
+a pseudo-terminal in this process. Torque goes off at the end, on any error and on Ctrl-C,
+SIGTERM or SIGHUP: each signal unwinds the run as Ctrl-C does (the driver's ``with`` block sends
+TORQUE 0), a repeated one cannot cut that clean-up short, and the exit code is 128 + the signal's
+number (130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP).
 """
 
 from __future__ import annotations
@@ -13,6 +16,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
+import sys
+import threading
+from contextlib import contextmanager
 from pathlib import Path
 
 from ..config import load_config
@@ -21,6 +28,7 @@ from ..errors import ConfigError, DataFileError
 from ..paths import urdf_dir
 from ..world.config import WorldConfig
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 HELP = "play a run's motor targets on the Robota arm over USB-serial (--port emulator: on its emulator)"
 RUNS_DIR = Path("runs")
 SUMMARY_FILE = "robota_run.json"
@@ -84,7 +92,57 @@ def _world_config(folder: Path, default: WorldConfig) -> WorldConfig:
     return update(default, known)
 
 
+class Stopped(KeyboardInterrupt):
+    """A stop signal arrived; a KeyboardInterrupt, so every Ctrl-C clean-up runs for it too."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextmanager
+def stop_signals_unwind():
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Stopped` in the main thread, once: later ones
+    are ignored until the block ends, so they cannot interrupt the clean-up (torque off)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, _frame):
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        raise Stopped(signum)
+
+    previous = {s: signal.signal(s, stop) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def run(args: argparse.Namespace) -> int:
+    arms: list = []  # the driver, once connected, to report what became of torque
+    try:
+        with stop_signals_unwind():
+            return _run(args, arms)
+    except Stopped as exc:
+        signum = exc.signum
+    except KeyboardInterrupt:  # Ctrl-C before the handlers were in place
+        signum = signal.SIGINT
+    name = signal.Signals(signum).name
+    if not arms:
+        torque = "the arm was not connected yet"
+    elif arms[0].torque_off_confirmed:
+        torque = "torque is off (the arm acknowledged TORQUE 0)"
+    else:
+        torque = (f"TORQUE 0 got no reply: the arm's watchdog switches torque off "
+                  f"{arms[0].watchdog_period * 1000:.0f} ms after the last request")
+    print(f"seriate run: stopped by {name}; {torque}", file=sys.stderr)
+    return 128 + int(signum)
+
+
+def _run(args: argparse.Namespace, arms: list) -> int:
     from ..robota_driver.calibration import find_calibration
     from ..robota_driver.driver import RobotaDriver, fault_names
     from ..robota_driver.errors import RobotaDeviceFault
@@ -112,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"emulated Robota arm on {port}")
     try:
         with RobotaDriver(port, config=cfg.robota) as arm:
+            arms.append(arm)
             cal_path = Path(args.calibration) if args.calibration else find_calibration(arm.info.device_id)
             arm.set_calibration(cal_path)
             model = arm_model(urdf_dir() / "robota_arm.urdf", arm)

@@ -89,6 +89,7 @@ class RobotaDriver:
         self._background_error: BaseException | None = None
         self._last_request = 0.0
         self._closed = False
+        self.torque_off_confirmed = False  # close() sent TORQUE 0 and the device acknowledged it
         self.fault_latched = False
         self._torque_expected = 0  # joints the driver switched torque on for
         self._calibration: RobotaCalibration | None = None
@@ -137,6 +138,7 @@ class RobotaDriver:
         self._stop_keepalive()
         try:
             self._transact(P.Command.TORQUE, P.MASK.pack(0))
+            self.torque_off_confirmed = True
         except (RobotaDisconnected, RobotaTimeout, RobotaDeviceFault):
             pass
         finally:

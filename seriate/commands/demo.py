@@ -56,7 +56,9 @@ def add_arguments(parser) -> None:
 
 def _run_folder(out: str | None) -> Path:
     if out:
-        return Path(out)
+        from ..outpath import output_folder
+
+        return output_folder(out, "run folder")  # checked before the demonstration
     base = Path("runs") / time.strftime("%Y%m%d-%H%M%S")
     folder, k = base, 1
     while folder.exists():

@@ -23,6 +23,7 @@ from .config import CameraConfig
 from .frame import FeatureFrame
 from .stream import StreamRecorder
 
+STREAM_FILE = "features.npz"
 HELP = "run a demonstration and record the child's FeatureFrames (eye cameras or ground truth) to a .npz stream"
 
 
@@ -49,7 +50,9 @@ class FeatureTap:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="features.npz", metavar="FILE", help="stream file (default features.npz)")
+    parser.add_argument("--out", default=STREAM_FILE, metavar="FILE",
+                        help=f"stream file, .npz added to another suffix; in a folder: FOLDER/{STREAM_FILE} "
+                             f"(default {STREAM_FILE})")
     parser.add_argument("--source", default=None, help="camera or ground_truth (default: camera.source)")
     parser.add_argument("--cups", type=int, default=None, metavar="N", help="number of cups, 2..8 (default 5)")
     parser.add_argument("--strategy", default=None, help="seriation, pairing, pot or subassembly")
@@ -59,6 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     from ..config import load_config
+    from ..outpath import output_file
     from ..world.demonstration import plan_demonstration, run_demonstration
     from ..world.scene import build_scene
     from ..world.state import world_state
@@ -67,6 +71,7 @@ def run(args) -> int:
         "world.n_cups": args.cups, "demo.strategy": args.strategy, "world.seed": args.seed,
         "camera.source": args.source,
     })
+    out = output_file(args.out, STREAM_FILE, ".npz", "feature stream")  # before the demonstration
     wall0 = time.perf_counter()
     scene = build_scene(cfg.world)
     try:
@@ -75,7 +80,7 @@ def run(args) -> int:
         result = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=tap)
     finally:
         scene.close()
-    path = tap.save(args.out)
+    path = tap.save(out)
     wall = time.perf_counter() - wall0
     frames = tap.frames
     vis = np.mean([f.visible.mean() for f in frames]) if frames else 0.0

@@ -240,10 +240,12 @@ def test_cli_resume_refuses_other_cups(tmp_path, capsys):
 @pytest.mark.parametrize("cups, rescramble, least", [(3, False, 18), (5, False, 14), (3, True, 12)])
 def test_acceptance_mcs_completes_the_seriation(tmp_path, cups, rescramble, least):
     """Multiple constraint satisfaction after a full seriation demonstration, judged from the
-    world state: 20 random layouts, the child nests all cups in the demonstrated order."""
+    world state: 20 random layouts, the child nests all cups in the demonstrated order. Seeds from
+    SERIATE_SEED_BASE (default 200, held out from tuning: docs/model.md)."""
     import argparse
 
-    args = argparse.Namespace(episodes=20, models="mcs", cups=cups, seed_base=0, rescramble=rescramble,
+    base = int(__import__("os").environ.get("SERIATE_SEED_BASE", "200"))
+    args = argparse.Namespace(episodes=20, models="mcs", cups=cups, seed_base=base, rescramble=rescramble,
                               source=None, stream=None, figures=False, config=None, out=str(tmp_path))
     assert ex.run(args) == 0
     rows = ex.read_rows(tmp_path / ex.CSV_FILE)

@@ -5,7 +5,9 @@ The CI test runs one demonstration (seed 0) and checks the structure, the order 
 move's steps and that the caretaker's hand visibly turns when it shapes. The acceptance (the
 whole order, at least 19 of 20 seeds, through the cameras; the ground truth of the same
 demonstrations is reported alongside) takes about 90 s (three minutes on a busy machine):
-``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``. Measured: docs/model.md.
+``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``, on seeds 200-219 (held out:
+never used for tuning); ``SERIATE_SEED_BASE=0`` runs seeds 0-19 instead (the tuning seeds).
+Measured: docs/model.md.
 """
 
 import math
@@ -18,6 +20,7 @@ import pytest
 from seriate.config import load_config
 from seriate.model import PAPER_KINDS, ModelConfig, observe
 
+SEED_BASE = int(os.environ.get("SERIATE_SEED_BASE", "200"))  # first acceptance seed: held out (docs/model.md)
 MIN_SHAPING = math.radians(30.0)  # [rad] least wrist turn about the forearm when shaping the hand
 
 
@@ -122,7 +125,8 @@ def test_live_order_over_seeds():
     n = int(os.environ["SERIATE_LIVE_SEEDS"])
     failures: dict[str, dict] = {"camera": {}, "ground_truth": {}}
     small_turns = {}
-    for seed in range(n):
+    seeds = range(SEED_BASE, SEED_BASE + n)
+    for seed in seeds:
         streams, plan, turns = watch_demonstration(seed, sources=tuple(failures))
         if min(turns) < MIN_SHAPING:
             small_turns[seed] = np.degrees(turns)
@@ -132,6 +136,6 @@ def test_live_order_over_seeds():
                 failures[source][seed] = problems
     for source, fails in failures.items():
         print(f"{source}: order read back matches the demonstration in {n - len(fails)} of {n} seeds "
-              f"(failing seeds {sorted(fails)})")
+              f"{seeds.start}-{seeds.stop - 1} (failing seeds {sorted(fails)})")
     assert not small_turns, small_turns
     assert n - len(failures["camera"]) >= int(np.ceil(0.95 * n)), failures["camera"]

@@ -77,6 +77,8 @@ class EpisodeResult:
     error: str = ""
     lost_frames: int = 0  # frames the camera refused to render (eye clearance probe)
     images: list = field(default_factory=list)  # the child's first eye's images at ~ANIMATION_FPS
+    image_times: list = field(default_factory=list)  # [s] simulated time of each of ``images``
+    image_masks: list = field(default_factory=list)  # (H, W) bool: the attended object's pixels (eq. 6), or None
     _frame_count: int = 0
     vision_errors: list = field(default_factory=list)
     # the child's combining acts as motor targets in object coordinates, world frame [m], in the
@@ -221,6 +223,14 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
     return Watched(learned, demo, xy, initial, log, frames[0])
 
 
+def attended_mask(source, image, focus: int):
+    """(H, W) bool: the pixels of object ``focus`` (the saliency winner, eq. 6) in an eye image
+    of the camera ``source``; None without a focus."""
+    if focus < 0 or not hasattr(source, "lut"):
+        return None
+    return source.lut(image.seg).reshape(image.seg.shape) == focus
+
+
 def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble: bool,
             timings: Timings, keep_frames: bool = False, keep_images: bool = False,
             gui: bool = False) -> EpisodeResult:
@@ -278,6 +288,8 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 shots = getattr(source, "last_images", None)
                 if shots and res._frame_count % image_every == 0:
                     res.images.append(shots[0].rgb.copy())
+                    res.image_times.append(float(sc.time))
+                    res.image_masks.append(attended_mask(source, shots[0], perception.attention.focus))
 
         executor = Executor(scene, icfg, cfg.control, [on_step])
         area = xy.mean(axis=0)
@@ -458,5 +470,6 @@ def write_figures(res: EpisodeResult, folder) -> list:
         out.append(timeline_figure(res.retrieval_log, res.learned.goals, folder / "fig5_timeline.png",
                                    f"{res.model}, {res.n_cups} cups, seed {res.seed}: {res.actions_text()}"))
     if res.images:
-        out.append(camera_animation(res.images, folder / "child_camera.gif"))
+        out.append(camera_animation(res.images, folder / "child_camera.gif", times=res.image_times or None,
+                                    masks=res.image_masks or None))
     return out

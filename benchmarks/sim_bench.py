@@ -71,7 +71,7 @@ def main() -> None:
     f = min(floors, key=lambda r: r["run"])
     w = cfg.world
     print(f"scene: 2 humanoids (30 joints each), 5 cups, physics {1 / w.time_step:.0f} Hz "
-          f"({w.solver_iterations} solver iterations), control every {cfg.demo.control_steps} steps, "
+          f"({w.solver_iterations} solver iterations), control at {cfg.demo.control_rate:g} Hz, "
           f"{cfg.control.solver} solver; "
           f"best of {args.repeat}, CPU time")
     print(f"{'run':<28}{'sim [s]':>9}{'steps':>7}{'cpu [s]':>9}{'ms/step':>9}{'x real time':>13}{'build [s]':>11}")
@@ -87,7 +87,7 @@ def main() -> None:
         "demo_rtf": round(demo_rtf, 2), "floor_rtf": round(floor_rtf, 2), "rtf_target": RTF_TARGET,
         "demo_cpu_s": round(d["run"], 3), "floor_cpu_s": round(f["run"], 3), "sim_s": round(d["sim"], 3),
         "steps": d["steps"], "physics_hz": round(1 / w.time_step, 1), "solver_iterations": w.solver_iterations,
-        "control_steps": cfg.demo.control_steps, "solver": cfg.control.solver, "matches": all(x["matches"] for x in demos),
+        "control_rate": cfg.demo.control_rate, "solver": cfg.control.solver, "matches": all(x["matches"] for x in demos),
     }))
 
 

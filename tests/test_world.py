@@ -196,3 +196,14 @@ def test_primitives_build_a_tower_and_report_unreachable_targets():
         assert not prim.release(servo, side).ok  # nothing held
     finally:
         s.close()
+
+
+def test_control_rates_are_whole_divisions_of_the_physics_rate(scene):
+    from seriate.errors import SeriateError
+
+    hz = round(1.0 / scene.dt)
+    assert scene.steps_per_control(hz / 4) == 4
+    assert scene.steps_per_control(hz) == 1
+    for bad in (0.0, -30.0, hz * 2, hz / 2.5):
+        with pytest.raises(SeriateError, match="does not divide the physics rate"):
+            scene.steps_per_control(bad)

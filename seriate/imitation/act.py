@@ -28,11 +28,11 @@ from .config import ImitationConfig
 
 ACTOR = "child"
 FLOOR = 0.0025  # [m] a cup's floor top above its underside (cups share it; robots.cups)
-# physics steps per control step: 60 Hz control at 120 Hz physics. The servo's position target
-# steps once per control step, and each step kicks the arm (the palm's speed jumps to ~1.7x the
-# mean and decays within the step); at 30 Hz the kicks hammered inner cups through the floors and
-# out of carried nests (5-cup seeds 0-29, imitation only: 24/30 complete at 4 steps, 27/30 at 2).
-CONTROL_STEPS = 2
+# [Hz] the child's control rate. The servo's position target steps once per control step, and
+# each step kicks the arm (the palm's speed jumps to ~1.7x the mean and decays within the step);
+# at 30 Hz the kicks hammered inner cups through the floors and out of carried nests (5-cup seeds
+# 0-29 at 120 Hz physics, imitation only: 24/30 complete at 30 Hz, 27/30 at 60 Hz).
+CONTROL_RATE = 60.0
 
 
 class Executor:
@@ -43,7 +43,7 @@ class Executor:
         # the caretaker's servo pins its idle palm in the world while the acting arm's solver
         # moves the trunk; for the seated child (palms start in its lap) that contorts the idle
         # arm and its next reach stalls. The child's idle arm simply rides with the trunk.
-        self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, CONTROL_STEPS, on_step,
+        self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, scene.steps_per_control(CONTROL_RATE), on_step,
                                      hold_idle=False)
         self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
         self.shaped = {"left": False, "right": False}

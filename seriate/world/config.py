@@ -112,8 +112,9 @@ class DemoConfig:
     release_settle: float = param(
         0.3, lo=0.0, hi=5.0, unit="s", doc="time let run after a release, before the next move"
     )
-    control_steps: int = param(
-        4, lo=1, hi=100, doc="physics steps per control step (30 Hz control at 120 Hz physics)"
+    control_rate: float = param(
+        30.0, lo=1.0, hi=1000.0, unit="Hz",
+        doc="the caretaker's control rate; the physics rate (1 / world.time_step) must be a whole multiple of it",
     )
     sleep_every: int = param(
         3, lo=1, hi=1000, doc="control steps between checks that put cups at rest to sleep"

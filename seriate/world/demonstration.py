@@ -179,7 +179,7 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
     solver = solver if solver is not None else control.solver
     callbacks = ([log.record] if log is not None else []) + ([on_step] if on_step is not None else [])
     callbacks.append(_sleeper(demo.sleep_every))
-    servo = prim.MotorServo(scene, ACTOR, solver, control, demo.control_steps, callbacks)
+    servo = prim.MotorServo(scene, ACTOR, solver, control, scene.steps_per_control(demo.control_rate), callbacks)
     t0 = scene.time
     results = []
     for i, move in enumerate(plan.moves):

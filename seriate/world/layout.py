@@ -134,6 +134,21 @@ def random_layout(cfg: WorldConfig, seed: int | None = None) -> np.ndarray:
     raise _no_fit(cfg, "random layout")
 
 
+def perturb_layout(cfg: WorldConfig, xy: np.ndarray, radius: float, seed: int) -> np.ndarray:
+    """``xy`` with every cup centre moved by a seeded random offset of at most ``radius`` [m]
+    (uniform over the disc). For robustness checks: an outcome that flips under a sub-millimetre
+    shift sits on a knife edge, where another CPU's last bits of floating point flip it too.
+    Raises LayoutError if the shifted layout leaves the table or makes two cups interpenetrate."""
+    if not (np.isfinite(radius) and radius >= 0.0):
+        raise LayoutError(f"a perturbation radius is a finite distance >= 0 m, got {radius!r}")
+    rng = np.random.default_rng(seed)
+    n = len(xy)
+    angle, r = rng.uniform(0.0, 2.0 * np.pi, n), radius * np.sqrt(rng.uniform(0.0, 1.0, n))
+    out = np.asarray(xy, dtype=float) + np.c_[r * np.cos(angle), r * np.sin(angle)]
+    check_layout(cfg, out)
+    return out
+
+
 def make_layout(cfg: WorldConfig) -> np.ndarray:
     """The layout named by ``cfg.layout`` ("standard" or "random" from ``cfg.seed``)."""
     return standard_layout(cfg) if cfg.layout == "standard" else random_layout(cfg)

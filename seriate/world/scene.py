@@ -105,6 +105,16 @@ class Scene:
         return build_scene(cfg, gui, cup_positions)
 
     # -- stepping ---------------------------------------------------------------------------
+    def steps_per_control(self, rate: float) -> int:
+        """Physics steps per control step for a servo running at ``rate`` [Hz]: the physics rate
+        must be a whole multiple of it (a controller is only ever sampled on physics steps)."""
+        steps = round(1.0 / (rate * self.dt)) if rate > 0 else 0
+        if steps < 1 or abs(steps * rate * self.dt - 1.0) > 1e-6:
+            raise SeriateError(
+                f"a control rate of {rate:g} Hz does not divide the physics rate {1.0 / self.dt:g} Hz "
+                f"(world.time_step = {self.dt:g} s): use {1.0 / self.dt:g} Hz divided by a whole number")
+        return steps
+
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` time steps."""
         for _ in range(n):

@@ -272,6 +272,25 @@ def test_torque_refused_when_a_joint_is_outside_its_calibrated_range(server, cal
     assert server.emulator.torque_mask == 0
 
 
+def test_device_refuses_torque_on_outside_its_limits_too(server, cal):
+    """The driver's check and the device's agree; a joint pushed out between them is refused, not jumped."""
+    emu = server.emulator
+    with RobotaDriver(server.path, calibration=cal) as arm:
+        raw_min = cal.joints[2].raw_min
+        emu.move_by_hand(2, raw_min - 20)  # shoulder_rotation below its calibrated 1070
+        with pytest.raises(RobotaGoalError, match="shoulder_rotation"):
+            arm.torque_on()  # the driver: nothing sent
+        with pytest.raises(RobotaDeviceFault, match="outside its stored limits") as e:
+            arm._transact(P.Command.TORQUE, P.MASK.pack(0x1F))  # as if it had been moved after the driver looked
+        assert e.value.status == P.Status.OUTSIDE_LIMITS
+        time.sleep(0.1)
+        assert emu.torque_mask == 0 and emu.positions()[2] == raw_min - 20  # no jump to 1070
+        emu.move_by_hand(2, raw_min + 5)
+        arm.torque_on()
+        time.sleep(0.1)
+        assert emu.positions()[2] == pytest.approx(raw_min + 5, abs=0.5)
+
+
 # --- in process: many random commands, never past a limit -------------------------------------
 
 

@@ -177,5 +177,49 @@ def test_fault_injection(dev):
 
 
 def test_replies_are_not_requests(dev):
-    dev.receive(P.encode_frame(P.Frame(1, P.Command.PING | P.REPLY_BIT, b"\x00")))
-    assert dev.output() == b""
+    """Bit 7 set: not answered, and not counted (command_errors counts requests answered with an error)."""
+    for command in (P.Command.PING | P.REPLY_BIT, P.Command.TORQUE | P.REPLY_BIT, 0xFF):
+        dev.receive(P.encode_frame(P.Frame(1, command, b"\x00")))
+        assert dev.output() == b""
+    assert dev.requests == 0 and state(dev).counters == P.Counters(0, 0, 0, 0)
+    assert request(dev, 0x7F)[0] == P.Status.UNKNOWN_COMMAND  # the highest command byte that is a request
+    assert state(dev).counters.command_errors == 1
+
+
+def test_one_precedence_of_statuses(dev):
+    """version, command, length, argument, state (fault, torque), position: the first failing wins."""
+    goal_4096 = P.pack_goals([2000, 2000, 2000, 2000, 4096], 0)
+    assert request(dev, P.Command.SET_GOALS, goal_4096, version=3)[0] == P.Status.BAD_VERSION
+    assert request(dev, P.Command.SET_GOALS, goal_4096[:-1])[0] == P.Status.BAD_LENGTH
+    request(dev, P.Command.TORQUE, b"\x1f")
+    assert request(dev, P.Command.SET_LIMITS, P.pack_limits([(10, 5)] * 5))[0] == P.Status.BAD_ARGUMENT  # was 5
+    assert request(dev, P.Command.SET_LIMITS, P.pack_limits([(10, 50)] * 5))[0] == P.Status.TORQUE_IS_ON
+    request(dev, P.Command.EMERGENCY_STOP)
+    assert request(dev, P.Command.SET_GOALS, goal_4096)[:2] == (P.Status.BAD_ARGUMENT, True)  # was 6
+    assert request(dev, P.Command.TORQUE, b"\x20")[:2] == (P.Status.BAD_ARGUMENT, True)
+    assert request(dev, P.Command.SET_GOALS, P.pack_goals([2000] * 5, 0))[0] == P.Status.FAULT_IS_LATCHED
+    request(dev, P.Command.CLEAR_FAULT)
+    dev.move_by_hand(2, 1060.0)  # below a stored minimum of 1070, as in the issue's calibration
+    request(dev, P.Command.SET_LIMITS, P.pack_limits([(1120, 3510), (720, 1980), (1070, 3130), (1170, 2740), (1020, 3080)]))
+    request(dev, P.Command.EMERGENCY_STOP)
+    assert request(dev, P.Command.TORQUE, b"\x04")[0] == P.Status.FAULT_IS_LATCHED  # the fault before the position
+    request(dev, P.Command.CLEAR_FAULT)
+    assert request(dev, P.Command.TORQUE, b"\x04")[0] == P.Status.OUTSIDE_LIMITS
+    assert dev.torque_mask == 0 and state(dev).counters.command_errors == 9  # every refusal counted once
+
+
+def test_torque_on_outside_the_limits_is_refused_not_jumped(dev):
+    """The issue's case: a joint at 1100 below a stored minimum of 2000 went to 2000 at torque-on."""
+    dev.move_by_hand(0, 1100.0)
+    lim = [(2000, 3000)] + [(s.hard_min, s.hard_max) for s in ROBOTA_SERVOS[1:]]
+    request(dev, P.Command.SET_LIMITS, P.pack_limits(lim))
+    assert request(dev, P.Command.TORQUE, b"\x1f")[0] == P.Status.OUTSIDE_LIMITS
+    assert request(dev, P.Command.TORQUE, b"\x1e")[0] == P.Status.OK  # the others may go on
+    for _ in range(10):
+        dev.test_clock.t += 0.02
+        assert dev.positions()[0] == 1100.0
+        state(dev)  # feeds the watchdog
+    dev.move_by_hand(0, 1999.6)  # reads 2000: inside; held, pulled in by less than half a count
+    assert request(dev, P.Command.TORQUE, b"\x1f")[0] == P.Status.OK
+    dev.test_clock.t += 0.1
+    assert dev.positions()[0] == pytest.approx(2000.0, abs=0.5)

@@ -45,6 +45,7 @@ _STATUS_TEXT = {
     P.Status.BAD_ARGUMENT: "a value is out of its allowed range",
     P.Status.TORQUE_IS_ON: "torque is on (switch it off first)",
     P.Status.FAULT_IS_LATCHED: "a fault is latched (clear_fault() after removing its cause)",
+    P.Status.OUTSIDE_LIMITS: "a joint is outside its stored limits (with torque off, move it back by hand)",
 }
 POLL = 0.01  # [s] longest single blocking read on the port; the reply deadline is config.timeout
 
@@ -313,7 +314,12 @@ class RobotaDriver:
         return int(np.clip(speed / rpc, 1, 0xFFFF))
 
     def torque_on(self) -> RobotaState:
-        """Hold every joint where it is (goal = present position), then switch torque on."""
+        """Hold every joint where it is (goal = present position), then switch torque on.
+
+        Refused (RobotaGoalError, nothing sent) while a joint is outside its calibrated range, as
+        the device refuses it (OUTSIDE_LIMITS): holding it there would break the limits, pulling
+        it inside would make it jump.
+        """
         cal = self._require_calibration()
         state = self.read_state()
         if state.faults:

@@ -270,25 +270,28 @@ class RobotaEmulator:
     # --- requests -------------------------------------------------------------------------
 
     def _handle(self, frame: P.Frame) -> None:
-        if frame.is_reply:  # a device ignores replies (for example its own, echoed back)
-            self._counters.command_errors += 1
+        """Answer one request. The checks run in the order of docs/robota_protocol.md ("Order of
+        checks"), the first that fails gives the status; a refused request changes nothing but
+        ``command_errors``; only a request answered OK feeds the watchdog."""
+        if frame.is_reply:  # not a request (for example the device's own reply, echoed back): ignored
             return
         self.requests += 1
         if frame.version != P.PROTOCOL_VERSION:
             status, payload = P.Status.BAD_VERSION, b""
+        elif frame.command not in self._handlers:
+            status, payload = P.Status.UNKNOWN_COMMAND, b""
         else:
-            self._last_rx = self._now  # any valid request feeds the watchdog
-            handler = self._handlers.get(frame.command)
-            if handler is None:
-                status, payload = P.Status.UNKNOWN_COMMAND, b""
-            else:
-                try:
-                    status, payload = handler(frame.args)
-                except P.FrameError:
-                    status, payload = P.Status.BAD_LENGTH, b""
-        if status != P.Status.OK:
+            try:
+                status, payload = self._handlers[frame.command](frame.args)
+            except P.FrameError:
+                status, payload = P.Status.BAD_LENGTH, b""
+        if status == P.Status.OK:
+            self._last_rx = self._now  # a request answered OK feeds the watchdog
+        else:
             self._counters.command_errors += 1
-            payload = b""
+            payload = b""  # an error reply carries the status byte only
+        # the reply has the device's protocol version whatever the request's, and the fault bit
+        # as it is after the request
         args = bytes([P.status_byte(status, self._faults != 0)]) + payload
         reply = P.encode_frame(P.Frame(seq=frame.seq, command=frame.command | P.REPLY_BIT, args=args))
         self._queue(reply)
@@ -325,11 +328,11 @@ class RobotaEmulator:
         return P.Status.OK, P.pack_state(self._raw_state())
 
     def _set_goals(self, args: bytes):
-        speed, goals = P.unpack_goals(args, self.n_joints)
+        speed, goals = P.unpack_goals(args, self.n_joints)  # BAD_LENGTH
+        if any(g > P.RAW_MAX for g in goals):
+            return P.Status.BAD_ARGUMENT, b""  # refused, not clamped: 12-bit positions
         if self._faults:
             return P.Status.FAULT_IS_LATCHED, b""
-        if any(g > P.RAW_MAX for g in goals):
-            return P.Status.BAD_ARGUMENT, b""
         clamp = 0
         for j, (s, g) in enumerate(zip(self._servos, goals)):
             lo, hi = s.limit
@@ -345,14 +348,17 @@ class RobotaEmulator:
             raise P.FrameError("TORQUE takes one byte")
         (mask,) = P.MASK.unpack(args)
         if mask >> self.n_joints:
-            return P.Status.BAD_ARGUMENT, b""
+            return P.Status.BAD_ARGUMENT, b""  # a bit for a joint the arm does not have
         turning_on = [s for j, s in enumerate(self._servos) if mask >> j & 1 and not s.torque]
         if turning_on and self._faults:
             return P.Status.FAULT_IS_LATCHED, b""
+        if any(not s.limit[0] <= round(s.position) <= s.limit[1] for s in turning_on):
+            # holding it there would break the limits, pulling it inside would jump: refused
+            return P.Status.OUTSIDE_LIMITS, b""
         for j, s in enumerate(self._servos):
             on = bool(mask >> j & 1)
             if on and not s.torque:
-                # no jump: hold where it is, inside the stored limits
+                # no jump: hold where it is (inside the limits, as read: at most half a count away)
                 s.goal = float(min(max(s.position, s.limit[0]), s.limit[1]))
             s.torque = on
         return P.Status.OK, b""
@@ -362,11 +368,11 @@ class RobotaEmulator:
         return P.Status.OK, P.pack_limits(self.limits)
 
     def _set_limits(self, args: bytes):
-        limits = P.unpack_limits(args, self.n_joints)
-        if any(s.torque for s in self._servos):
-            return P.Status.TORQUE_IS_ON, b""
+        limits = P.unpack_limits(args, self.n_joints)  # BAD_LENGTH
         if any(not lo < hi or hi > P.RAW_MAX for lo, hi in limits):
             return P.Status.BAD_ARGUMENT, b""
+        if any(s.torque for s in self._servos):
+            return P.Status.TORQUE_IS_ON, b""
         for s, lim in zip(self._servos, limits):
             s.limit = lim
         return P.Status.OK, b""

@@ -49,6 +49,7 @@ class Status(IntEnum):
     BAD_ARGUMENT = 4  # a value out of its allowed range (limits, raw positions, period)
     TORQUE_IS_ON = 5  # joint limits can only be changed with torque off on every joint
     FAULT_IS_LATCHED = 6  # goals and torque-on are refused until CLEAR_FAULT
+    OUTSIDE_LIMITS = 7  # torque-on refused: a joint's present position is outside its stored limits
 
 
 class Fault(IntEnum):
@@ -273,7 +274,7 @@ class DeviceInfo:
 class Counters:
     crc_errors: int = 0  # blocks received with a bad CRC
     frame_errors: int = 0  # blocks with bad COBS, a bad length field or too long
-    command_errors: int = 0  # requests refused (unknown command, bad length or argument)
+    command_errors: int = 0  # requests answered with an error status (any status but OK)
     watchdog_trips: int = 0
 
 

@@ -1,0 +1,239 @@
+"""Word units and their associations with the child's OR units and feature units (sections 3,
+5.3.2 and 8 of Marian & Billard), for one child or a cohort of S children.
+
+Per tick, for the word forms W heard so far and the child's n object units:
+
+- **word units**: ``V_w(t) = F_mem(h_w(t) + tau V_w(t - 1))`` (the form of eq. 14), h_w = 1 while
+  the word form is heard (``words.word_duration``), tau the model's memory decay
+  (:func:`~seriate.words.config.memory_tau`): a word stays active for seconds after it is heard;
+- **the gate**: what the child attends, the winner-take-all output V^SA-O of eq. 6 (the focus, to
+  which the caretaker's gaze contributes through eqs. 4-5: the focus of joint attention); an
+  object the child does not attend learns nothing;
+- **associations with the OR units** (eq. 11): for the attended object l,
+  ``dA_wl = eta dt V_w (V^OR_l - sum_w' V_w' A_w'l)``. The error term is the bootstrapping: the
+  words active together predict the attended object by their associations; a word already known
+  (A large) explains its referent, leaving little error for the other words of the utterance to
+  bind to it, so they bind to what is not yet explained (mutual exclusivity emerges from it; a
+  function word heard with everything ends up spread thinly over everything);
+- **associations with the feature units** (eq. 10): the scalar feature unit F(sum_j V^E_j^2)
+  cannot tell red from green of the same brightness, so each component of the colour, size and
+  shape external units feeds a bank of tuned units (a population code of its value,
+  :func:`value_units`); B_wu cumulates the word's co-activity with each tuned unit of the
+  attended object (dB_wu = V_w a_u dt), B0_u the time each was attended at all. What the word
+  is bound to in feature f is where p_w = B_w / m_w exceeds q = B0 / m0 (the lift
+  L+ = max(0, p - q)); its *selectivity* c_wf is their distance (total variation, in [0, 1]).
+  A colour word heard with red objects of every shape and size has a high c_colour and its lift
+  on high R, low G, low B; its c_shape and c_size stay near 0.
+
+The **response** of the active words on object l (the top-down cue a heard word gives the
+attention, eq. 5, at test) is ``R_l = sum_w V_w (A_wl + a_w sum_u L+_wu a_u(l) / 9)``,
+a_w = max_l A_wl: the OR association for an object the word was bound to, the feature
+match for any object, new ones included.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..model.units import F_mem
+from .config import WordsConfig
+from .errors import ChildFileError
+from .perception import WORD_FEATURES
+
+FORMAT = "seriate.child/1"
+N_TUNED = 5  # tuned units per component of a word-relevant feature
+TUNED_CENTRES = np.linspace(0.1, 0.9, N_TUNED)  # their preferred values (external units, [0, 1])
+TUNING_WIDTH = 0.1  # their tuning width (the spacing of the centres is 0.2)
+_NF = len(WORD_FEATURES)
+_NU = _NF * 3 * N_TUNED
+_STATE = ("A", "m", "B", "m0", "B0")  # what a child's file holds
+
+
+def value_units(V_E: np.ndarray) -> np.ndarray:
+    """(m, 45) feature-value units of (m, 3, 3) colour, size and shape external units: per
+    component, N_TUNED units with Gaussian tuning, normalised to sum 1 (a population code of the
+    value that the scalar feature unit of eq. 10, F(sum_j V^E_j^2), does not keep: red and green
+    of equal brightness have the same V^F)."""
+    x = V_E.reshape(len(V_E), _NF * 3, 1)
+    g = np.exp(-0.5 * ((x - TUNED_CENTRES) / TUNING_WIDTH) ** 2)
+    g /= g.sum(axis=2, keepdims=True)
+    return g.reshape(len(V_E), -1)
+
+
+class WordLearner:
+    """Word units and associations of S children over n object units (arrays grow as needed)."""
+
+    def __init__(self, cfg: WordsConfig, object_ids: tuple[str, ...], S: int = 1, words: tuple[str, ...] = ()):
+        self.cfg = cfg
+        self.S = S
+        self.object_ids: list[str] = []
+        self.words: list[str] = []
+        self.A = np.zeros((S, 0, 0))  # word -> OR unit associations
+        self.m = np.zeros((S, 0))  # cumulated co-activity of each word with the focus [s]
+        self.B = np.zeros((S, 0, _NU))  # co-activity of each word with each feature-value unit [s]
+        self.m0 = np.zeros(S)  # [s] time the child attended anything
+        self.B0 = np.zeros((S, _NU))  # time each feature-value unit was attended [s]
+        self.V = np.zeros((S, 0))  # word units
+        self.heard_until = np.zeros((S, 0))  # [s]
+        self.add_objects(object_ids)
+        self.add_words(words)
+
+    # --- vocabulary and objects -------------------------------------------------------------
+    def add_words(self, words) -> list[int]:
+        """Word units for new word forms; returns the indices of ``words``."""
+        new = [w for w in dict.fromkeys(words) if w not in self.words]
+        if new:
+            k = len(new)
+            S, n = self.S, len(self.object_ids)
+            self.words += new
+            self.A = np.concatenate([self.A, np.zeros((S, k, n))], axis=1)
+            self.B = np.concatenate([self.B, np.zeros((S, k, _NU))], axis=1)
+            self.m = np.concatenate([self.m, np.zeros((S, k))], axis=1)
+            self.V = np.concatenate([self.V, np.zeros((S, k))], axis=1)
+            self.heard_until = np.concatenate([self.heard_until, np.full((S, k), -np.inf)], axis=1)
+        return [self.words.index(w) for w in words]
+
+    def add_objects(self, object_ids) -> np.ndarray:
+        """Columns for new object units; returns the column of each of ``object_ids``."""
+        new = [o for o in dict.fromkeys(object_ids) if o not in self.object_ids]
+        if new:
+            self.object_ids += new
+            self.A = np.concatenate([self.A, np.zeros((self.S, len(self.words), len(new)))], axis=2)
+        return np.array([self.object_ids.index(o) for o in object_ids], int)
+
+    # --- hearing and learning ---------------------------------------------------------------
+    def hear(self, word_index: np.ndarray, t: float) -> None:
+        """Child s hears word ``word_index[s]`` from ``t`` [s] (-1: child s hears nothing)."""
+        word_index = np.broadcast_to(np.asarray(word_index, int), (self.S,))
+        s = np.flatnonzero(word_index >= 0)
+        self.heard_until[s, word_index[s]] = t + self.cfg.word_duration
+
+    def step(self, t: float, dt: float, tau: float, V_SA_O: np.ndarray, V_OR: np.ndarray,
+             V_E: np.ndarray, columns: np.ndarray | None = None, learn: bool = True) -> None:
+        """One tick at ``t`` [s], ``dt`` [s] after the previous one; ``tau`` the per-tick decay.
+
+        V_SA_O, V_OR: (S, n') of the perceived objects; V_E: (S, n', 3, 3); ``columns`` maps
+        them to the learner's object units (default: the same order).
+        """
+        h = (t < self.heard_until).astype(float)
+        self.V = F_mem(h + tau * self.V)  # eq. 14's form
+        if not learn or not self.words:
+            return
+        has = V_SA_O.max(axis=1) > 0
+        if not has.any():
+            return
+        s = np.flatnonzero(has)
+        f = np.argmax(V_SA_O[s], axis=1)  # the focus (eq. 6)
+        col = f if columns is None else np.asarray(columns)[f]
+        V = self.V[s]  # (s, W)
+        A_f = self.A[s, :, col]  # (s, W)
+        err = V_OR[s, f] - np.einsum("sw,sw->s", V, A_f)  # what the active words do not yet explain
+        self.A[s, :, col] = A_f + self.cfg.eta * dt * V * err[:, None]
+        a = value_units(V_E[s, f])  # (s, 45) the attended object's feature-value units
+        r = V * dt  # (s, W) co-activity this tick [s]
+        self.m[s] += r
+        self.B[s] += r[:, :, None] * a[:, None, :]
+        self.m0[s] += dt
+        self.B0[s] += dt * a
+
+    # --- reading what was learned -----------------------------------------------------------
+    def lift(self) -> np.ndarray:
+        """(S, W, 45) L+_wu = max(0, p_wu - q_u): how much more the feature-value unit u is
+        attended while word w is active (p) than at all (q)."""
+        p = np.divide(self.B, self.m[..., None], out=np.zeros_like(self.B), where=self.m[..., None] > 0)
+        q = np.divide(self.B0, self.m0[:, None], out=np.zeros_like(self.B0), where=self.m0[:, None] > 0)
+        return np.maximum(p - q[:, None, :], 0.0)
+
+    def selectivity(self) -> np.ndarray:
+        """(S, W, 3) c_wf in [0, 1]: the distance between what is attended of feature f while the
+        word is active and what is attended of it at all (total variation, mean over components)."""
+        L = self.lift().reshape(self.S, len(self.words), _NF, 3, N_TUNED)
+        return L.sum(axis=4).mean(axis=3)
+
+    def value(self) -> np.ndarray:
+        """(S, W, 3, 3) the feature values a word is bound to: each component's tuned centres
+        weighted by their lift."""
+        L = self.lift().reshape(self.S, len(self.words), _NF, 3, N_TUNED)
+        tot = L.sum(axis=4)
+        return np.divide(L @ TUNED_CENTRES, tot, out=np.full_like(tot, np.nan), where=tot > 0)
+
+    def response(self, V_E: np.ndarray, columns: np.ndarray, words: np.ndarray | None = None) -> np.ndarray:
+        """(S, n') R of the active word units (or of ``words``' units at 1) on objects with units
+        V_E (S, n', 3, 3) at the learner's columns ``columns`` (-1: an object it never saw)."""
+        W = len(self.words)
+        V = self.V if words is None else np.eye(W)[np.asarray(words)] if W else np.zeros((self.S, 0))
+        columns = np.asarray(columns)
+        A = np.where(columns[None, None, :] >= 0, self.A[:, :, np.maximum(columns, 0)], 0.0)  # (S, W, n')
+        a = self.A.max(axis=2, initial=0.0)  # (S, W)
+        u = value_units(V_E.reshape(-1, _NF, 3)).reshape(self.S, -1, _NU)  # (S, n', 45)
+        match = np.einsum("swu,snu->swn", self.lift(), u) / (3 * _NF)  # in [0, mean selectivity]
+        return np.einsum("sw,swn->sn", V, A + a[..., None] * match)
+
+    # --- one child's learned state ------------------------------------------------------------
+    def child(self, s: int) -> "WordLearner":
+        """Child s of a cohort as a learner of its own."""
+        one = WordLearner(self.cfg, tuple(self.object_ids), 1, tuple(self.words))
+        for name in _STATE:
+            setattr(one, name, getattr(self, name)[s:s + 1].copy())
+        return one
+
+    def lexicon(self, s: int = 0) -> list[dict]:
+        """Each word with what it is bound to and how strongly, strongest first."""
+        c, value = self.selectivity()[s], np.nan_to_num(self.value()[s], nan=0.5)
+        out = []
+        for w, word in enumerate(self.words):
+            A = self.A[s, w]
+            order = np.argsort(-A)
+            total = float(A.sum())
+            out.append({
+                "word": word,
+                "strength": float(A.max(initial=0.0)),
+                "objects": [{"object": self.object_ids[j], "association": round(float(A[j]), 4)}
+                            for j in order[:3] if A[j] > 0],
+                "share": round(float(A.max(initial=0.0)) / total, 3) if total > 0 else 0.0,
+                "features": {f: {"selectivity": round(float(c[w, i]), 3),
+                                 "value": [round(float(v), 3) for v in value[w, i]]}
+                             for i, f in enumerate(WORD_FEATURES)},
+                "exposure_s": round(float(self.m[s, w]), 3),
+            })
+        out.sort(key=lambda e: -e["strength"])
+        return out
+
+    def save(self, path: str | Path) -> None:
+        """Write child 0's learned state as JSON (atomically)."""
+        path = Path(path)
+        data = {
+            "format": FORMAT, "words": self.words, "objects": self.object_ids,
+            **{name: getattr(self, name)[0].tolist() for name in _STATE},
+        }
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(data))
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path: str | Path, cfg: WordsConfig) -> "WordLearner":
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise ChildFileError(f"child file {str(path)!r} does not exist") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ChildFileError(f"child file {str(path)!r} is not a readable JSON child ({exc})") from None
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ChildFileError(f"child file {str(path)!r} is not a {FORMAT} file")
+        try:
+            words, objs = [str(w) for w in data["words"]], [str(o) for o in data["objects"]]
+            W, n = len(words), len(objs)
+            one = cls(cfg, tuple(objs), 1, tuple(words))
+            shapes = {"A": (W, n), "m": (W,), "B": (W, _NU), "m0": (), "B0": (_NU,)}
+            for name, shape in shapes.items():
+                arr = np.asarray(data[name], float).reshape(shape)
+                if not np.all(np.isfinite(arr)):
+                    raise ValueError(f"{name} is not finite")
+                getattr(one, name)[0] = arr
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ChildFileError(f"child file {str(path)!r} is truncated or inconsistent ({exc})") from None
+        return one

@@ -1,0 +1,169 @@
+"""The word learner (seriate/words): bindings from attended co-occurrence, the attention gate,
+the cohort perception against the model's own, the child file, and the command's bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from seriate.cli import main
+from seriate.model import ModelConfig
+from seriate.model.attention import Attention
+from seriate.model.recognition import ObjectRecognition
+from seriate.words.child import Utterance, listen_and_watch
+from seriate.words.config import WordsConfig
+from seriate.words.learner import WordLearner
+from seriate.words.perception import CohortPerception, saliency_weights
+from seriate.words.stimuli import NovelObject, at_time, ground_truth_display, novel_objects
+
+RED, BLUE = (0.9, 0.1, 0.1), (0.1, 0.2, 0.9)
+OTHERS = ((0.1, 0.8, 0.2), (0.9, 0.8, 0.1), (0.6, 0.1, 0.8), (0.1, 0.8, 0.8), (0.95, 0.5, 0.05))
+SHAPES = ("block", "slab", "tower", "ball", "cone", "tee")
+
+
+def _stream(objects, displays, seconds=2.0, fps=30.0, gaze_at=None):
+    """Frames of consecutive static displays (lists of object indices), each ``seconds`` long."""
+    t = 0.0
+    for shown in displays:
+        frame = ground_truth_display(objects, shown, t)
+        if gaze_at is not None:
+            origin = np.array([0.0, 0.6, 1.2])
+            d = frame.positions[gaze_at] - origin
+            frame = type(frame)(**{**frame.__dict__, "gaze_origin": origin, "gaze_direction": d / np.linalg.norm(d)})
+        for _ in range(int(round(seconds * fps))):
+            yield at_time(frame, t)
+            t += 1.0 / fps
+
+
+def test_a_word_heard_with_one_colour_binds_to_that_colour():
+    rng = np.random.default_rng(3)
+    displays, utterances = [], []
+    reds = [NovelObject(f"red{k}", SHAPES[k], RED, float(rng.uniform(0.04, 0.065))) for k in range(6)]
+    others = [NovelObject(f"oth{k}", SHAPES[(k + 2) % 6], OTHERS[k % 5], float(rng.uniform(0.04, 0.065)))
+              for k in range(6)]
+    objects = reds + others
+    for k in range(16):  # two objects a display; "red" is heard when one is red, whatever its shape and size
+        pair = [k % 6, 6 + (k + 1) % 6] if k % 2 else [6 + k % 6, 6 + (k + 3) % 6]
+        displays.append(pair if k % 4 < 2 else pair[::-1])
+        utterances.append(Utterance(3.0 * k + 0.5, ("look", "red") if k % 2 else ("look",)))
+    child = listen_and_watch(_stream(objects, displays, seconds=3.0), utterances)
+    lex = {e["word"]: e for e in child.lexicon()}
+    red = lex["red"]["features"]
+    assert red["colour"]["selectivity"] > 1.5 * max(red["shape"]["selectivity"], red["size"]["selectivity"]), red
+    assert red["colour"]["value"][0] > 0.7 and max(red["colour"]["value"][1:]) < 0.35, red  # bound to red
+    # a new red object (never seen) evokes more of "red" than a new blue one of the same shape
+    novel = [NovelObject("new_red", "capsule", RED, 0.05), NovelObject("new_blue", "capsule", BLUE, 0.05)]
+    V_E = ground_truth_display(novel, [0, 1], 0.0).units[:, (0, 3, 4), :]
+    R = child.response(V_E[None], np.array([-1, -1]), words=[child.words.index("red")])
+    assert R[0, 0] > 1.5 * R[0, 1] > 0
+
+
+@pytest.mark.parametrize("gazed", [0, 1])
+def test_a_word_is_not_bound_to_the_object_the_child_does_not_attend(gazed):
+    objects = novel_objects(2, np.random.default_rng(5))
+    trace: list = []
+    child = listen_and_watch(_stream(objects, [[0, 1]], seconds=0.4, gaze_at=gazed),
+                             [Utterance(0.0, ("dax",))], trace=trace)
+    attended, other = objects[gazed].name, objects[1 - gazed].name
+    assert set(trace) == {attended}  # joint attention: the child follows the gaze all along
+    w = child.words.index("dax")
+    A = dict(zip(child.object_ids, child.A[0, w]))
+    assert A[attended] > 0.01
+    assert A[other] == 0.0
+
+
+def test_a_known_word_leaves_the_other_object_to_the_new_word():
+    """Bootstrapping: "ball" known for obj0; "ball wug" heard over obj0 and obj1 binds "wug" to obj1."""
+    objects = novel_objects(2, np.random.default_rng(8))
+    cfg = WordsConfig()
+    known = listen_and_watch(_stream(objects, [[0]] * 6), [Utterance(2.0 * k + 0.3, ("ball",)) for k in range(6)])
+    naive = WordLearner(cfg, tuple(o.name for o in objects))
+    utter = [Utterance(2.0 * k + 0.3, ("ball", "wug")) for k in range(3)]
+    both_known = listen_and_watch(_stream(objects, [[0, 1]] * 3), utter, learner=known)
+    both_naive = listen_and_watch(_stream(objects, [[0, 1]] * 3), utter, learner=naive)
+
+    def share(child):
+        A = child.A[0, child.words.index("wug")]
+        return A[child.object_ids.index(objects[1].name)] / A.sum()
+
+    assert share(both_known) > share(both_naive) + 0.1
+
+
+def test_the_cohort_perception_is_the_models_attention_and_recognition():
+    cfg = ModelConfig()
+    objects = [novel_objects(6, np.random.default_rng(s)) for s in (1, 2)]
+    shows = [[[0, 1, 2], [3, 4, 5, 0], [1, 5]], [[2, 3], [0, 1, 4, 5], [3]]]
+    n, fps = 6, 30.0
+    cohort = CohortPerception(cfg, 2, n)
+    model = [(Attention(cfg.attention, saliency_weights(cfg), n), ObjectRecognition(cfg.recognition, ("cup",) * n))
+             for _ in range(2)]
+    t = 0.0
+    for d in range(3):
+        frames = [ground_truth_display(objects[s], shows[s][d], t) for s in range(2)]
+        cohort.set_displays(frames)
+        for _ in range(45):
+            V_SA_O, V_OR, _ = cohort.step(t)
+            for s, (att, rec) in enumerate(model):
+                a, r = att.step(at_time(frames[s], t)), rec.step(at_time(frames[s], t))
+                assert cohort.focus[s] == a.focus
+                np.testing.assert_allclose(cohort.V_SA[s], a.V_SA, atol=1e-12)
+                np.testing.assert_allclose(cohort.V_I[s], a.V_I, atol=1e-12)
+                np.testing.assert_allclose(V_OR[s], r.V_OR, atol=1e-12)
+            t += 1.0 / fps
+
+
+def test_the_child_file_round_trips_and_shows(tmp_path, capsys):
+    objects = novel_objects(3, np.random.default_rng(2))
+    child = listen_and_watch(_stream(objects, [[0, 1], [1, 2]]), [Utterance(0.3, ("the", "blicket"))])
+    path = tmp_path / "child.json"
+    child.save(path)
+    back = WordLearner.load(path, WordsConfig())
+    assert back.words == child.words and back.object_ids == child.object_ids
+    np.testing.assert_allclose(back.A, child.A)
+    np.testing.assert_allclose(back.selectivity(), child.selectivity())
+    assert main(["words", "show", "--child", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "blicket" in out and objects[0].name in out
+    path.write_text(json.dumps({"format": "seriate.child/1", "words": ["a"]}))
+    assert main(["words", "show", "--child", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "truncated or inconsistent" in err[0]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--conditions", "5x5"], "unknown condition '5x5'"),
+    (["--alternatives", "1"], "--alternatives 1"),
+    (["--alternatives", "19"], "--alternatives 19"),
+    (["--subjects", "0"], "--subjects 0"),
+])
+def test_yu_smith_refuses_bad_requests_in_one_line(tmp_path, capsys, argv, message):
+    assert main(["words", "yu-smith", "--out", str(tmp_path / "o"), *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("seriate words: error:") and message in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_learner_runs_without_the_simulator():
+    """seriate.words (ground-truth displays, learner, Yu & Smith) imports nothing of PyBullet."""
+    code = textwrap.dedent("""
+        import sys
+        sys.modules["pybullet"] = None  # any import of pybullet now fails
+        sys.modules["pybullet_data"] = None
+        from seriate.words.yu_smith import make_subject, YuSmithConfig
+        from seriate.words.stimuli import ground_truth_display
+        from seriate.words.child import listen_and_watch, Utterance
+        sub = make_subject(0, 0, 2, 4, YuSmithConfig())
+        frames = [ground_truth_display(sub.objects, sub.trials[0], k / 30) for k in range(30)]
+        child = listen_and_watch(frames, [Utterance(0.1, (sub.words[0],))])
+        assert child.A.sum() > 0
+        assert not [m for m in sys.modules if m.startswith("seriate.world")]
+        print("ok")
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"

@@ -23,13 +23,14 @@ from pathlib import Path
 from ..paths import REPO_ROOT
 from . import protocol as P
 from .config import EmulatorConfig
-from .emulator import RobotaEmulator
+from .emulator import ROBOTA_SERVOS, RobotaEmulator
 
 VECTORS_FILE = REPO_ROOT / "docs" / "robota_vectors.json"
 FORMAT = "seriate-robota-vectors"
 C, S = P.Command, P.Status
 ALL = 0x1F  # torque mask of the five joints
-HARD = [(1100, 3530), (700, 2000), (1050, 3150), (1150, 2760), (1000, 3100)]  # power-up limits: the stops
+HARD = [(s.hard_min, s.hard_max) for s in ROBOTA_SERVOS]  # [count] power-up limits: the mechanical stops
+START = [s.start for s in ROBOTA_SERVOS]  # [count] power-up positions
 
 
 def hexs(data: bytes) -> str:
@@ -96,8 +97,6 @@ def _limits(joint0=None) -> bytes:
 def _goals(goals, speed=0) -> bytes:
     return P.pack_goals(goals, speed)
 
-
-START = [1500, 1800, 2100, 2650, 2048]  # the emulator's power-up positions
 
 
 def cases() -> list[Case]:

@@ -55,7 +55,8 @@ class Progress:
                               f"ETA {self._eta()}  ")
             self.stream.flush()
 
-    def step(self, label: str, error: bool = False, n: int = 1) -> None:
+    def step(self, label: str, error: int = 0, n: int = 1) -> None:
+        """``n`` more items done, ``error`` of them with an error."""
         self.done += n
         self.errors += int(error)
         if self.tty:

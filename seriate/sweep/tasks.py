@@ -1,0 +1,111 @@
+"""What a Dask worker runs: the episodes of one demonstration group, each result one file.
+
+A task gets only plain data (configurations, seeds, keys, the results folder) and builds its
+own PyBullet DIRECT clients inside the worker process (``seriate.episode.run_episode``; a client
+does not survive pickling). The episodes of a group share one demonstration and what the child
+learned from it (``run_episode``'s ``cache``): they differ only in settings that act after it
+(the retrieval model, rescramble, the child's imitation settings). Before each episode the task
+looks for its result file and skips a finished one, so a group rerun after its worker died
+(the scheduler reschedules a lost worker's tasks) redoes only what was not finished.
+
+Each result is written as ``<results>/<key>.json`` by a temp name and a rename in the same
+folder (atomic on POSIX): a reader sees the whole file or none. An exception inside an episode
+becomes that episode's error row; the other episodes go on.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+import traceback
+from pathlib import Path
+from typing import Callable
+
+EpisodeFn = Callable[..., dict]
+
+
+def real_episode(cfg, model: str, seed: int, rescramble: bool, cache: dict) -> dict:
+    """One whole episode (demonstration, watching, imitation), its result row."""
+    from ..quiet import quiet_import_pybullet
+
+    quiet_import_pybullet()
+    from ..episode import run_episode
+
+    res = run_episode(cfg, model, seed, rescramble=rescramble, cache=cache)
+    row = res.row()
+    row["demo_ok"] = res.demo_ok
+    row["demonstration_time"] = round(res.timings.demonstration, 3)
+    return row
+
+
+def result_path(results: str | Path, key: str) -> Path:
+    return Path(results) / f"{key}.json"
+
+
+def read_result(path: Path) -> dict | None:
+    """A result file's content, or None when it is missing or unreadable (then rerun)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and "row" in data else None
+
+
+def write_result(results: str | Path, key: str, data: dict) -> Path:
+    """Write one result atomically: a temp file in the same folder, flushed, then renamed."""
+    path = result_path(results, key)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{socket.gethostname()}.part")
+    with tmp.open("w") as fh:
+        json.dump(data, fh, sort_keys=True)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def run_group(episodes: list[dict], results: str, code: str, episode_fn: EpisodeFn | None = None,
+              check_code: bool = False) -> list[dict]:
+    """Run the episodes (dicts: key, point, seed, model, rescramble, config) that are not yet
+    in ``results``; return every episode's result data, in order. ``check_code``: refuse to
+    run (error rows) when this worker's code version is not ``code`` (a remote worker with
+    another seriate installed; the embedded cluster's workers run the driver's files)."""
+    from .version import code_version
+
+    fn = episode_fn or real_episode
+    cache: dict = {}
+    out = []
+    mine = code_version() if check_code else code
+    for ep in episodes:
+        path = result_path(results, ep["key"])
+        done = read_result(path)
+        if done is not None and not ep.get("retry"):
+            out.append(done)
+            continue
+        t0 = time.perf_counter()
+        data = {"key": ep["key"], "point": ep["point"], "seed": ep["seed"], "model": ep["model"],
+                "rescramble": ep["rescramble"], "code": code, "host": socket.gethostname(),
+                "pid": os.getpid()}
+        if mine != code:
+            data.update(outcome="exception", row={}, wall_time=0.0,
+                        error=f"the worker's seriate code ({mine}) is not the driver's ({code}): "
+                              f"install the same version on every worker")
+        else:
+            try:
+                row = dict(fn(ep["config"], ep["model"], ep["seed"], ep["rescramble"], cache))
+                data.update(outcome="ok", row=row, error=str(row.get("error", "") or ""))
+            except Exception as exc:  # one episode's failure is its row; the others go on
+                tb = traceback.extract_tb(exc.__traceback__)
+                where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
+                data.update(outcome="exception", row={},
+                            error=f"{type(exc).__name__}: {exc}"[:300] + where)
+                cache.clear()
+            data["wall_time"] = round(time.perf_counter() - t0, 3)
+        try:
+            write_result(results, ep["key"], data)
+        except OSError:
+            pass  # a results folder the worker cannot reach: the driver writes the returned data
+        out.append(data)
+    return out

@@ -1,0 +1,356 @@
+"""`seriate sweep`: validation, episode keys, the embedded cluster on 127.0.0.1, results that
+survive an exception, a killed worker and Ctrl-C, resume and a changed axis, determinism.
+
+Most runs use a small real episode function (``nest_episode``: a seeded random order of nesting
+moves classified by seriate.analysis, no physics) on a real Dask LocalCluster, so that the
+machinery is tested in seconds; one test runs real 2-cup ground-truth episodes with 1 and with 2
+workers and compares results.csv.
+"""
+
+import csv
+import io
+import json
+import os
+import random
+import signal
+import threading
+import time
+from pathlib import Path
+
+import cloudpickle
+import psutil
+import pytest
+
+import sys
+
+from seriate.analysis import classify_acts, summarise, with_criteria
+from seriate.cli import main
+from seriate.errors import ConfigError
+from seriate.sweep import results as R
+from seriate.sweep.runner import RESULTS_DIR, Where, local_cluster, run_sweep
+from seriate.sweep.spec import build_plan, groups, parse_seeds
+from seriate.world.state import WorldState
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers run this module's functions
+MARKS = "SERIATE_TEST_SWEEP_DIR"  # a folder the episode functions below use to talk to the test
+
+
+def _state(n, parent):
+    cups = {f"cup{k}": {"index": k, "position": [0.2, -0.2 + 0.1 * k, 0.72], "orientation": [0, 0, 0, 1],
+                        "tilt": 0.0, "parent": parent.get(f"cup{k}"),
+                        "relation": "inside" if f"cup{k}" in parent else None, "hidden": False}
+            for k in range(n)}
+    return WorldState.from_dict({"t": 0.0, "cups": cups, "hidden": [], "held": {}})
+
+
+def nest_episode(cfg, model, seed, rescramble, cache):
+    """Nest cups k -> k+1 in an order drawn from the seed (forward: one move only); the
+    "demonstration" (the order) is drawn once per group and shared through ``cache``."""
+    n = cfg.world.n_cups
+    marks = os.environ.get(MARKS)
+    if seed == 13:
+        raise RuntimeError("a layout that cannot be built")
+    if marks and seed == 7 and not Path(marks, "killed").exists():  # the worker is killed here
+        Path(marks, "pid").write_text(str(os.getpid()))
+        time.sleep(60)
+    if marks and seed >= 20:
+        time.sleep(0.4)
+    fresh = cache.get("seed") != seed
+    if fresh:
+        cache.clear()
+        steps = list(range(n - 1))
+        random.Random(seed).shuffle(steps)
+        cache.update(seed=seed, steps=steps)
+    steps = cache["steps"][:1] if model == "forward" else cache["steps"]
+    parent, states = {}, [_state(n, {})]
+    for k in steps:
+        parent[f"cup{k}"] = f"cup{k + 1}"
+        states.append(_state(n, dict(parent)))
+    acts = [with_criteria(a, b, "left", (0.3, 0.0), -1.0) for a, b in zip(classify_acts(states), states)]
+    row = {"complete": states[-1].chain_in_order([f"cup{k}" for k in range(n)]), **summarise(acts).as_row(),
+           "actions": f"demonstration {'computed' if fresh else 'reused'}", "simulated_time": 1.0, "error": ""}
+    return row
+
+
+def _plan(axes, seeds="0-3", **kw):
+    kw.setdefault("settings", {"cups": 4})
+    return build_plan(axes, seeds, code="test", **kw)
+
+
+def _rows(folder):
+    with open(Path(folder) / R.RESULTS_FILE) as fh:
+        return list(csv.DictReader(fh))
+
+
+# ------------------------------------------------------------------------------- validation
+def _sweep_file(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return str(p)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('seeds = "0-3"\n[axes]\nmodel.assemblies.taux = [0.9]\n', "axis model.assemblies.taux: unknown configuration key"),
+    ('[axes]\nmodel.assemblies.tau = [0.95, 1.0]\n', "axis model.assemblies.tau: model.assemblies.tau = 1.0 is out of range"),
+    ('[axes]\nretrieval_model = []\n', "axis retrieval_model is empty"),
+    ('[axes]\ncups = [3, 9]\n', "axis cups: world.n_cups = 9 is out of range"),
+    ('[axes]\nretrieval_model = ["mcs", "backward"]\n', "retrieval_model = 'backward' is not allowed"),
+    ('[axes]\nrescramble = [false, "yes"]\n', "rescramble = 'yes': expected true or false"),
+    ('[axes]\nworld.seed = [1, 2]\n', "world.seed is set by the sweep's seeds"),
+    ('[axes]\n"demo.strategy" = ["pot", "pot"]\n', "axis demo.strategy repeats a value"),
+    ('combine = "zip"\n[axes]\ncups = [2, 3]\nrescramble = [true]\n', "needs axes of one length: cups has 2"),
+    ('seeds = "9-3"\n', "seeds: '9-3'"),
+    ('seeds = ""\n', "seeds is empty"),
+    ('sedes = "0-3"\n', "unknown key 'sedes'"),
+    ('[base]\nmodel.assemblies.tua = 0.9\n', "base: unknown configuration key 'model.assemblies.tua'"),
+    ('stage = "toddler"\n', "unknown stage 'toddler'"),
+    ('[axes\n', "is not valid TOML"),
+    (b'[axes]\ncups = [3]\n# caf\xe9\n', "is not UTF-8"),
+    # a point whose whole configuration breaks a cross-field rule
+    ('[axes]\n"world.layout_depth" = [0.36, 0.9]\n', "parameter point world.layout_depth = 0.9: world.layout_near"),
+])
+def test_bad_sweep_files(tmp_path, capsys, text, message):
+    path = _sweep_file(tmp_path, text)
+    assert main(["sweep", path, "--dry-run", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_flags(capsys):
+    for argv, message in [(["--param", "model.assemblies.tau"], "expected NAME=VALUE"),
+                          (["--param", "model.assemblies.tau=0.9,0.9"], "repeats a value"),
+                          (["--models", "forward,nope"], "'nope' is not allowed"),
+                          (["--workers", "0"], "--workers 0: at least 1"),
+                          (["--seeds", "0-x"], "is not a seed or a range"),
+                          (["--stage", "infant"], "unknown stage 'infant'"),
+
+                          (["--report", "/nonexistent/sweep"], "holds no results.csv")]:
+        assert main(["sweep", "--cups", "2", "--seeds", "0", "--dry-run", *argv]) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1, (argv, err)
+
+
+def test_bad_scheduler_options(tmp_path, capsys):
+    """Refused before anything runs (no episode, no connection attempt)."""
+    base = ["sweep", "--cups", "2", "--seeds", "0", "--out", str(tmp_path / "s")]
+    for argv, message in [(["--tls-cert", "c.pem"], "--tls-* options are for --scheduler"),
+                          (["--scheduler", "tls://127.0.0.1:1", "--tls-ca-file", "/nonexistent"],
+                           "--tls-ca-file '/nonexistent'"),
+                          (["--scheduler", "tls://127.0.0.1:1"], "needs --tls-ca-file"),
+                          (["--scheduler", "http://x:8786"], "expected tcp://HOST:PORT")]:
+        assert main([*base, *argv]) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1, (argv, err)
+
+
+def test_dry_run_counts_and_estimates(tmp_path, capsys):
+    sweep = _sweep_file(tmp_path, 'seeds = "0-9"\ncups = 3\n[axes]\nmodel.assemblies.tau = [0.95, 0.98, 0.99]\n'
+                                  'retrieval_model = ["forward", "mcs"]\n')
+    assert main(["sweep", sweep, "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "6 parameter points x 10 seeds = 60 episodes" in out
+    assert "60 to run in 30 demonstrations" in out  # a seed's two models share one
+    assert "estimated CPU time" in out
+    assert main(["sweep", "--param", "model.assemblies.tau=0.95,0.99", "--models", "forward,mcs",
+                 "--cups", "3,5", "--seeds", "0-9", "--dry-run"]) == 0
+    assert "8 parameter points x 10 seeds = 80 episodes" in capsys.readouterr().out
+
+
+def test_seeds_and_keys():
+    assert parse_seeds("0-3,7,2") == [0, 1, 2, 3, 7] and parse_seeds(5) == [5] and parse_seeds([4, 1]) == [4, 1]
+    with pytest.raises(ConfigError):
+        parse_seeds("1-")
+    a = _plan([("retrieval_model", ["forward", "mcs"]), ("rescramble", [False, True]),
+               ("imitation.max_acts", [6, 12]), ("model.assemblies.tau", [0.95, 0.99])], seeds="0-1")
+    assert len(a.episodes) == 32 and len({e.key for e in a.episodes}) == 32
+    # the demonstration and learning differ only with model.* and the seed: 2 x 2 groups of 8
+    assert sorted(len(g) for g in groups(a.episodes)) == [8, 8, 8, 8]
+    b = _plan([("retrieval_model", ["forward", "mcs"]), ("rescramble", [False, True]),
+               ("imitation.max_acts", [6, 12]), ("model.assemblies.tau", [0.95, 0.99])], seeds="0-1")
+    assert [e.key for e in a.episodes] == [e.key for e in b.episodes]  # a key is reproducible
+    c = build_plan([("retrieval_model", ["forward"])], "0", settings={"cups": 4}, code="other")
+    d = build_plan([("retrieval_model", ["forward"])], "0", settings={"cups": 4}, code="test")
+    e = build_plan([("retrieval_model", ["forward"])], "0", settings={"cups": 3}, code="test")
+    assert len({c.episodes[0].key, d.episodes[0].key, e.episodes[0].key}) == 3  # code version, cups
+
+
+# -------------------------------------------------------------------------- the local cluster
+def test_embedded_cluster_listens_on_localhost_only():
+    from distributed import Client
+
+    cluster = local_cluster(1)
+    try:
+        with Client(cluster) as client:
+            assert client.submit(os.getpid, pure=False).result() != os.getpid()  # a worker process
+            assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+            assert cluster.dashboard_link.startswith("http://127.0.0.1:")
+            procs = [psutil.Process()] + psutil.Process().children(recursive=True)
+            listening = [c.laddr for p in procs for c in p.net_connections(kind="inet")
+                         if c.status == psutil.CONN_LISTEN]
+            assert len(listening) >= 3  # scheduler, dashboard, worker
+            assert all(a.ip == "127.0.0.1" for a in listening), listening
+    finally:
+        cluster.close()
+
+
+# ------------------------------------------------------------------ results that survive anything
+def test_error_row_resume_and_changed_axis(tmp_path):
+    folder = tmp_path / "sweep"
+    plan = _plan([("retrieval_model", ["forward", "mcs"])], seeds=[11, 12, 13])
+    err = io.StringIO()
+    rows = run_sweep(plan, folder, Where(workers=2), nest_episode, stream=err)
+    assert len(rows) == 6 and "\r" not in err.getvalue() and "errors 2" in err.getvalue()
+    bad = [r for r in rows if r["outcome"] == "exception"]
+    assert [r["seed"] for r in bad] == ["13", "13"]
+    assert "RuntimeError: a layout that cannot be built" in bad[0]["error"]
+    good = [r for r in rows if r["outcome"] == "ok"]
+    # a seed's models share one demonstration: computed by the first, reused by the second
+    assert [r["actions"] for r in good] == ["demonstration computed"] * 2 + ["demonstration reused"] * 2
+    points = list(csv.DictReader(open(folder / R.POINTS_FILE)))
+    assert [(p["retrieval_model"], p["episodes"], p["failed"]) for p in points] == [("forward", "3", "1"), ("mcs", "3", "1")]
+    assert [p["complete"] for p in points] == ["0.0000", "1.0000"]  # 4 cups: forward stops after one move
+    files = {p.name: p.stat().st_mtime_ns for p in (folder / RESULTS_DIR).iterdir()}
+    assert len(files) == 6 and not any(n.endswith(".part") for n in files)
+
+    # the same sweep again: nothing runs
+    err = io.StringIO()
+    assert _rows_equal(run_sweep(plan, folder, Where(workers=1), nest_episode, stream=err), rows)
+    assert "resuming: 6 of 6 done" in err.getvalue() and "embedded Dask cluster" not in err.getvalue()
+    # a value added to an axis: only its episodes run
+    wider = _plan([("retrieval_model", ["forward", "mcs", "callback"])], seeds=[11, 12, 13])
+    err = io.StringIO()
+    rows3 = run_sweep(wider, folder, Where(workers=1), nest_episode, stream=err)
+    assert "resuming: 6 of 9 done" in err.getvalue() and "3/3" in err.getvalue()
+    assert len(rows3) == 9 and {p.name: p.stat().st_mtime_ns for p in (folder / RESULTS_DIR).iterdir()
+                                if p.name in files} == files
+    # a result file cut short (or foreign) is rerun
+    victim = folder / RESULTS_DIR / f"{wider.episodes[0].key}.json"
+    victim.write_text('{"key": "abc", "ro')
+    err = io.StringIO()
+    run_sweep(wider, folder, Where(workers=1), nest_episode, stream=err)
+    assert "resuming: 8 of 9 done" in err.getvalue() and json.loads(victim.read_text())["outcome"] == "ok"
+
+
+def _rows_equal(a, b, skip=R.TIMING_COLUMNS):
+    strip = lambda rs: [{k: str(v) for k, v in r.items() if k not in skip} for r in rs]  # noqa: E731
+    return strip(a) == strip(b)
+
+
+def test_killed_worker_reruns_its_task_elsewhere(tmp_path, monkeypatch):
+    """kill -9 of the worker running seed 7: the scheduler reruns its task, nothing finished
+    is lost or rerun, the sweep completes."""
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    monkeypatch.setenv(MARKS, str(marks))  # before the workers start: they inherit it
+    folder = tmp_path / "sweep"
+    plan = _plan([("retrieval_model", ["mcs"])], seeds=[1, 2, 3, 7, 20, 21, 22, 23])
+    killed = {}
+
+    def killer():
+        t0 = time.time()
+        while time.time() - t0 < 120 and not (marks / "pid").exists():
+            time.sleep(0.05)
+        time.sleep(0.2)
+        pid = int((marks / "pid").read_text())
+        done = sorted(p.name for p in (folder / RESULTS_DIR).glob("*.json"))
+        killed.update(pid=pid, done={n: (folder / RESULTS_DIR / n).read_text() for n in done})
+        (marks / "killed").write_text("")
+        os.kill(pid, signal.SIGKILL)
+
+    t = threading.Thread(target=killer, daemon=True)
+    t.start()
+    rows = run_sweep(plan, folder, Where(workers=2), nest_episode, stream=io.StringIO())
+    t.join(5)
+    assert killed and not psutil.pid_exists(killed["pid"]) or psutil.Process(killed["pid"]).status() == "zombie"
+    assert [r["outcome"] for r in rows] == ["ok"] * 8, [r["error"] for r in rows]
+    seven = json.loads((folder / RESULTS_DIR / f"{plan.episodes[3].key}.json").read_text())
+    assert seven["pid"] != killed["pid"]
+    for name, text in killed["done"].items():  # finished before the kill: kept as they were
+        assert (folder / RESULTS_DIR / name).read_text() == text
+
+
+def test_ctrl_c_keeps_finished_episodes_and_resumes(tmp_path, monkeypatch, capsys):
+    """SIGINT during `seriate sweep`: exit 130, finished results kept (results.csv written),
+    the workers shut down; the same command then runs only what was left."""
+    from seriate.commands import sweep as cmd
+
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    monkeypatch.setenv(MARKS, str(marks))
+    monkeypatch.setattr(cmd, "EPISODE_FN", nest_episode)
+    folder = tmp_path / "sweep"
+    argv = ["sweep", "--cups", "3", "--models", "mcs", "--seeds", "20-29", "--workers", "1", "--out", str(folder)]
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+
+    def interrupt():
+        t0 = time.time()
+        while time.time() - t0 < 120 and len(list((folder / RESULTS_DIR).glob("*.json"))) < 2:
+            time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt, daemon=True).start()
+    assert main(argv) == 130
+    err = capsys.readouterr().err
+    assert "interrupted:" in err and "kept in" in err
+    kept = _rows(folder)
+    assert 2 <= len(kept) < 10 and all(r["outcome"] == "ok" for r in kept)
+    time.sleep(0.5)
+    left = [" ".join(p.cmdline()) for p in psutil.Process().children(recursive=True)
+            if p.pid not in before and p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    # multiprocessing's resource tracker stays for the life of this process; no worker may
+    assert not [c for c in left if "resource_tracker" not in c], left
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert f"resuming: {len(kept)} of 10 done" in err
+    assert len(_rows(folder)) == 10 and "mcs" not in out.splitlines()[0]
+
+
+# ------------------------------------------------------------------------ real episodes, 1 vs 2
+def test_real_episodes_same_results_with_one_and_two_workers(tmp_path, capsys):
+    """2-cup ground-truth episodes (mcs, seeds 0 and 1, one task each): results.csv is the same
+    with 1 and 2 workers apart from wall times; --report redraws the table and figures."""
+    argv = ["sweep", "--cups", "2", "--source", "ground_truth", "--param", "retrieval_model=mcs",
+            "--seeds", "0-1"]
+    assert main([*argv, "--workers", "1", "--out", str(tmp_path / "one")]) == 0
+    out1 = capsys.readouterr().out
+    assert main([*argv, "--workers", "2", "--out", str(tmp_path / "two")]) == 0
+    capsys.readouterr()
+    one, two = _rows(tmp_path / "one"), _rows(tmp_path / "two")
+    assert len(one) == 2 and all(r["outcome"] == "ok" for r in one), [r["error"] for r in one]
+    assert _rows_equal(one, two)
+    assert [r["seed"] for r in one] == ["0", "1"] and any(r["complete"] == "True" for r in one)
+    assert all(int(r["acts"]) >= 1 and r["structure"] for r in one)
+    assert out1.splitlines()[0].split()[:4] == ["retrieval_model", "n", "err", "complete"]
+    (tmp_path / "one" / R.POINTS_FILE).unlink()
+    assert main(["sweep", "--report", str(tmp_path / "one")]) == 0
+    assert capsys.readouterr().out.splitlines()[:3] == out1.splitlines()[:3]
+    assert (tmp_path / "one" / R.POINTS_FILE).exists()
+
+
+def test_report_figures_along_axes(tmp_path, capsys):
+    """Strategy and criterion shares along each varied axis, completion over two; --report
+    redraws them from results.csv alone (episodes run in this process, no cluster)."""
+    from seriate.sweep.runner import collect
+    from seriate.sweep.spec import _task_data
+    from seriate.sweep.tasks import run_group
+
+    plan = _plan([("retrieval_model", ["forward", "mcs"]), ("cups", [3, 4]), ("rescramble", [False])],
+                 seeds="0-2", settings={})
+    rdir = tmp_path / RESULTS_DIR
+    have = {}
+    for g in groups(plan.episodes):
+        for e, d in zip(g, run_group([_task_data(e) for e in g], str(rdir), "test", nest_episode)):
+            have[e.key] = d
+    collect(plan, tmp_path, have)
+    assert main(["sweep", "--report", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].split()[:4] == ["retrieval_model", "cups", "rescramble", "n"] and len(out) == 1 + 4 + 2  # header, points, note, folder
+    assert out[1].split()[:5] == ["forward", "3", "False", "3", "0"]
+    figs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert figs == ["completion_retrieval_model_cups.png", "criteria_cups.png", "criteria_retrieval_model.png",
+                    "strategies_cups.png", "strategies_retrieval_model.png"]
+    points = list(csv.DictReader(open(tmp_path / R.POINTS_FILE)))
+    mcs4 = [p for p in points if p["retrieval_model"] == "mcs" and p["cups"] == "4"][0]
+    assert (mcs4["complete"], mcs4["episodes"], mcs4["acts"]) == ("1.0000", "3", "3.000")
+    assert float(mcs4["complete_lo"]) < 1.0 == float(mcs4["complete_hi"])

@@ -1,4 +1,5 @@
-"""SIGTERM, SIGHUP and Ctrl-C during ``seriate run``: TORQUE 0 is sent, exit code 128 + signal.
+"""SIGTERM, SIGHUP and Ctrl-C during ``seriate run`` (and the calibration tool's verification
+moves): TORQUE 0 is sent, exit code 128 + signal.
 
 A real ``seriate run`` process drives an emulator served by another process
 (``seriate robota-emulator``) over a pseudo-terminal; after the signal the test connects to the
@@ -12,11 +13,13 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from seriate.paths import calibration_dir
 from seriate.robota_driver.driver import RobotaDriver
+from seriate.robota_driver.emulator import ROBOTA_SERVOS
 
 MOVES = [
     {"action": "carry", "target": "cup1", "target_xyz": [-0.30, -0.20, 0.72], "recipient": "cup3",
@@ -66,3 +69,31 @@ def test_stop_signal_during_run_sends_torque_off(emulator, tmp_path, signum):
     assert s.torque_mask == 0
     assert s.faults == 0 and s.counters.watchdog_trips == 0  # torque went off by request, not by the watchdog
     assert not (folder / "robota_run.json").exists()  # not a finished run
+
+
+def test_sigterm_during_calibration_verification_sends_torque_off(emulator):
+    """tools/calibrate_robota.py moves the arm under torque to verify: SIGTERM there switches it off too."""
+    tool = Path(__file__).resolve().parent.parent / "tools" / "calibrate_robota.py"
+    proc = subprocess.Popen(
+        [sys.executable, str(tool), "--port", str(emulator), "--verify-only",
+         str(calibration_dir() / "robota_emulator.json"), "--settle", "3"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        assert proc.stdout.readline().startswith("connected:")
+        proc.stdin.write("y\n")  # the area is clear: torque on, moving to the first pose
+        proc.stdin.flush()
+        time.sleep(1.5)  # torque on, the arm on its way to or at its first pose (3 s each)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, err
+    assert "stopped by SIGTERM; torque is off (the arm acknowledged TORQUE 0)" in err
+    time.sleep(0.7)  # longer than the watchdog period: an arm left powered would trip it
+    with RobotaDriver(str(emulator)) as arm:
+        s = arm.read_state()
+    assert s.torque_mask == 0 and s.faults == 0 and s.counters.watchdog_trips == 0
+    assert s.raw.astype(int).tolist() != [spec.start for spec in ROBOTA_SERVOS]  # it had moved under torque

@@ -24,6 +24,7 @@ from seriate.robota_driver.calibration import default_calibration_path, load_cal
 from seriate.robota_driver.driver import RobotaDriver
 from seriate.robota_driver.emulator import RobotaEmulator
 from seriate.robota_driver.pty_server import PtyServer
+from seriate.robota_driver.signals import exit_code, signal_of, stop_signals_unwind, torque_report
 from seriate.robots.robota import ROBOTA_JOINTS
 
 
@@ -36,7 +37,13 @@ def main(argv=None) -> int:
     ap.add_argument("--no-verify", action="store_true", help="skip the verification moves")
     ap.add_argument("--settle", type=float, default=1.5, help="time at each verification pose [s]")
     args = ap.parse_args(argv)
+    with stop_signals_unwind():  # SIGTERM and SIGHUP unwind as Ctrl-C does: torque off
+        return _main(args)
+
+
+def _main(args) -> int:
     server = None
+    arms = []
     try:
         if args.port == "emulator":
             server = PtyServer(RobotaEmulator())
@@ -49,6 +56,7 @@ def main(argv=None) -> int:
         operator = C.EmulatorOperator(server.emulator) if args.non_interactive else C.ConsoleOperator()
         truth = server.emulator.true_angles if server is not None else None
         with RobotaDriver(port) as arm:
+            arms.append(arm)
             print(f"connected: device id {arm.info.device_id:#010x}, {arm.n_joints} joints, firmware {arm.info.firmware}")
             if args.verify_only:
                 cal = load_calibration(args.verify_only)
@@ -68,9 +76,10 @@ def main(argv=None) -> int:
     except SeriateError as exc:
         print(f"calibrate_robota: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("calibrate_robota: interrupted; torque is off (a calibration file is only written once complete)", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP
+        print(f"calibrate_robota: stopped by {signal_of(exc).name}; {torque_report(arms[0] if arms else None)} "
+              "(a calibration file is only written once complete)", file=sys.stderr)
+        return exit_code(exc)
     finally:
         if server is not None:
             server.stop()

@@ -16,19 +16,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import sys
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 
 from ..config import load_config
 from ..configbase import update
 from ..errors import ConfigError, DataFileError
 from ..paths import urdf_dir
+from ..robota_driver.signals import exit_code, signal_of, stop_signals_unwind, torque_report
 from ..world.config import WorldConfig
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 HELP = "play a run's motor targets on the Robota arm over USB-serial (--port emulator: on its emulator)"
 RUNS_DIR = Path("runs")
 SUMMARY_FILE = "robota_run.json"
@@ -92,54 +89,15 @@ def _world_config(folder: Path, default: WorldConfig) -> WorldConfig:
     return update(default, known)
 
 
-class Stopped(KeyboardInterrupt):
-    """A stop signal arrived; a KeyboardInterrupt, so every Ctrl-C clean-up runs for it too."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-@contextmanager
-def stop_signals_unwind():
-    """SIGINT, SIGTERM and SIGHUP raise :class:`Stopped` in the main thread, once: later ones
-    are ignored until the block ends, so they cannot interrupt the clean-up (torque off)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def stop(signum, _frame):
-        for s in STOP_SIGNALS:
-            signal.signal(s, signal.SIG_IGN)
-        raise Stopped(signum)
-
-    previous = {s: signal.signal(s, stop) for s in STOP_SIGNALS}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
-
 def run(args: argparse.Namespace) -> int:
     arms: list = []  # the driver, once connected, to report what became of torque
     try:
         with stop_signals_unwind():
             return _run(args, arms)
-    except Stopped as exc:
-        signum = exc.signum
-    except KeyboardInterrupt:  # Ctrl-C before the handlers were in place
-        signum = signal.SIGINT
-    name = signal.Signals(signum).name
-    if not arms:
-        torque = "the arm was not connected yet"
-    elif arms[0].torque_off_confirmed:
-        torque = "torque is off (the arm acknowledged TORQUE 0)"
-    else:
-        torque = (f"TORQUE 0 got no reply: the arm's watchdog switches torque off "
-                  f"{arms[0].watchdog_period * 1000:.0f} ms after the last request")
-    print(f"seriate run: stopped by {name}; {torque}", file=sys.stderr)
-    return 128 + int(signum)
+    except KeyboardInterrupt as exc:  # Ctrl-C, or a Stopped signal
+        print(f"seriate run: stopped by {signal_of(exc).name}; {torque_report(arms[0] if arms else None)}",
+              file=sys.stderr)
+        return exit_code(exc)
 
 
 def _run(args: argparse.Namespace, arms: list) -> int:

@@ -170,10 +170,11 @@ class Watched:
 
 
 def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = None, watch: bool = True,
-                keep_log: bool = False, gui: bool = False) -> Watched:
+                keep_log: bool = False, gui: bool = False, tape=None) -> Watched:
     """Phase 1: the caretaker demonstrates ``cfg.demo.strategy`` in a world from ``seed``; the
     child (``watch``) learns from the frames of its source. ``keep_log``: record the
-    demonstration's DemoLog (docs/demo_log.md)."""
+    demonstration's DemoLog (docs/demo_log.md). ``tape``: a ``recording.Tape`` that gathers the
+    scene, the child's eye and attention at each of its frames (``seriate demo --rerun``)."""
     from .imitation.learning import ChildLearner
     from .vision import source_from_scene
     from .vision.stream import StreamRecorder
@@ -195,6 +196,11 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
             _instrument(source, timings)
             learner = ChildLearner(cfg.model)
             recorder = StreamRecorder({"seed": seed}) if record_stream else None
+            capture = None
+            if tape is not None:
+                from .recording.capture import SceneCapture
+
+                capture = SceneCapture(scene, tape, "watching", log)
 
             def on_step(sc) -> None:
                 frame = source.poll(sc.time)
@@ -206,6 +212,10 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
                 timings.model += time.perf_counter() - t0
                 if recorder is not None:
                     recorder.add(frame)
+                if capture is not None:
+                    obs = learner.observer
+                    capture.sample(frame.t, source, obs.attention.focus, obs.trace.V_SA[-1] if obs.trace.V_SA else None,
+                                   obs.attention.V_I, frame.positions, frame.object_ids)
 
         initial = world_state(scene)
         xy = np.array([initial.cups[c.name].position[:2] for c in sorted(scene.cups, key=lambda c: c.index)])
@@ -233,8 +243,9 @@ def attended_mask(source, image, focus: int):
 
 def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble: bool,
             timings: Timings, keep_frames: bool = False, keep_images: bool = False,
-            gui: bool = False) -> EpisodeResult:
-    """Phase 2: the child imitates what it learned in a fresh world with the cups in its reach."""
+            gui: bool = False, tape=None) -> EpisodeResult:
+    """Phase 2: the child imitates what it learned in a fresh world with the cups in its reach.
+    ``tape``: a ``recording.Tape`` that gathers the scene, the child's eye and attention."""
     from .imitation.act import Executor
     from .imitation.layout import child_layout
     from .imitation.perception import Perception
@@ -261,6 +272,11 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
         retrieval = Retrieval(learned.goals, learned.memory.cups(), model, rcfg, seed)
         state = {"busy": False, "pending": None, "started": False}
         executor: Executor | None = None
+        capture = None
+        if tape is not None:
+            from .recording.capture import SceneCapture
+
+            capture = SceneCapture(scene, tape, "imitating")
 
         def on_step(sc) -> None:
             try:
@@ -273,6 +289,11 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 return
             t0 = time.perf_counter()
             perception.update(frame)
+            if capture is not None:  # the recording's time is not the model's
+                t1 = time.perf_counter()
+                capture.sample(frame.t, source, perception.attention.focus, perception.saliency,
+                               perception.attention.V_I, frame.positions, frame.object_ids)
+                t0 += time.perf_counter() - t1
             if not (state["started"] and perception.bound):  # still looking at the cups
                 timings.model += time.perf_counter() - t0
                 return
@@ -357,7 +378,7 @@ def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool =
                 keep_frames: bool = False, record_stream: str | None = None,
                 cache: dict | None = None, stream: str | None = None,
                 keep_images: bool = False, keep_log: bool = False, gui: bool = False,
-                timings: Timings | None = None) -> EpisodeResult:
+                timings: Timings | None = None, tape=None) -> EpisodeResult:
     """The whole episode for ``model`` (default ``retrieval.model``, "mcs") and ``seed``.
 
     cache: a dict in which the demonstration phase of this seed is kept (and found), so that
@@ -365,7 +386,8 @@ def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool =
     stream: a recorded FeatureFrame stream (``seriate.vision.stream``) to learn from instead of
     watching a live demonstration (DataFileError if it is missing or truncated).
     keep_log: keep the demonstration's DemoLog (``res.watched.log``); gui: PyBullet's GUI.
-    timings: add this episode's wall times to these (e.g. those of a demonstration in ``cache``)."""
+    timings: add this episode's wall times to these (e.g. those of a demonstration in ``cache``).
+    tape: a ``recording.Tape`` gathering what ``recording.rerun_log`` writes (both phases)."""
     rcfg, _ = sections(cfg)
     model = model or rcfg.model
     if model not in MODELS:
@@ -382,12 +404,12 @@ def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool =
         if cache is not None and cache.get("learned_seed") == seed:
             watched = cache["watched"]
         else:
-            watched = demonstrate(cfg, seed, timings, record_stream, keep_log=keep_log, gui=gui)
+            watched = demonstrate(cfg, seed, timings, record_stream, keep_log=keep_log, gui=gui, tape=tape)
             timings.demonstration = time.perf_counter() - wall0
             if cache is not None:
                 cache["learned_seed"], cache["watched"] = seed, watched
         learned, xy = watched.learned, watched.xy
-    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames, keep_images, gui)
+    res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames, keep_images, gui, tape)
     res.watched = watched
     res.demo_ok = bool(watched.demo.outcome.matches) if watched is not None else True
     res.demo_time = float(watched.demo.duration) if watched is not None else 0.0

@@ -7,7 +7,8 @@ what it learned, what it did, the structure it built), ``demo_log.npz`` and ``ev
 demonstration), ``demo_motor_targets.json`` (the caretaker's moves as motor targets),
 ``motor_targets.json`` (the child's combining acts, what ``seriate run`` plays on the Robota arm),
 ``episode.json`` (the child's part with wall times by stage), Figures 3 and 4, the Figure 5
-analogue and the child's camera animation (docs/demo_log.md). ``--no-imitation``: the caretaker
+analogue and the child's camera animation (docs/demo_log.md); with ``--rerun`` also
+``episode.rrd``, a Rerun recording of the whole episode (``seriate view RUN_FOLDER``). ``--no-imitation``: the caretaker
 alone, as before the child took part (its moves are then ``motor_targets.json``). The
 demonstration's files are written before the child imitates, so an imitation that fails (exit 2)
 leaves them.
@@ -52,6 +53,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR", help="run folder (default runs/<timestamp>/)")
     parser.add_argument("--gui", action="store_true", help="open the PyBullet GUI (only with a display)")
+    parser.add_argument("--rerun", action="store_true",
+                        help="also write episode.rrd, a Rerun recording of the episode (seriate view RUN_FOLDER; "
+                             "needs the viewer extra)")
 
 
 def _run_folder(out: str | None) -> Path:
@@ -97,10 +101,11 @@ def run(args) -> int:
         gui = False
     imitation = not args.no_imitation
     figures = imitation and _can_draw()
+    tape = _tape(args, imitation)  # before anything runs: a missing extra is one line, exit 2
     folder = _run_folder(args.out)
     timings = Timings()
     wall0 = time.perf_counter()
-    watched = demonstrate(cfg, cfg.world.seed, timings, watch=imitation, keep_log=True, gui=gui)
+    watched = demonstrate(cfg, cfg.world.seed, timings, watch=imitation, keep_log=True, gui=gui, tape=tape)
     timings.total = timings.demonstration = time.perf_counter() - wall0
     result = watched.demo
     _write_folder(folder, cfg, watched)  # the demonstration first: a failing imitation loses nothing
@@ -113,9 +118,11 @@ def run(args) -> int:
     if imitation:
         sys.stdout.flush()
         res = run_episode(cfg, None, cfg.world.seed, rescramble=args.rescramble, keep_images=figures, gui=gui,
-                          cache={"learned_seed": cfg.world.seed, "watched": watched}, timings=timings)
+                          cache={"learned_seed": cfg.world.seed, "watched": watched}, timings=timings, tape=tape)
         _write_folder(folder, cfg, watched, res, figures)
         _print_child(res, cfg)
+        if tape is not None:
+            _write_recording(folder, tape, res, watched)
         if not figures:
             print("figures: not drawn (they need matplotlib: pip install -e '.[plots]')")
         sim += res.imitation_time
@@ -123,6 +130,29 @@ def run(args) -> int:
     print(f"run folder: {folder}")
     sys.stdout.flush()
     return 0 if o.matches else 1
+
+
+def _tape(args, imitation: bool):
+    """A ``recording.Tape`` for ``--rerun`` (None without it); refuses what cannot be recorded."""
+    if not getattr(args, "rerun", False):
+        return None
+    from ..errors import SeriateError
+    from ..recording import Tape
+    from ..recording.rerun_log import require_rerun
+
+    if not imitation:
+        raise SeriateError("--rerun records the child watching and imitating: drop --no-imitation")
+    t0 = time.perf_counter()
+    require_rerun()
+    return Tape(import_time=time.perf_counter() - t0)
+
+
+def _write_recording(folder: Path, tape, res, watched) -> None:
+    from ..recording.rerun_log import RECORDING_FILE, write_recording
+
+    path = write_recording(folder / RECORDING_FILE, tape, res, watched)
+    print(f"recording: {path} ({path.stat().st_size / 1e6:.1f} MB; {tape.capture_time:.1f} s to gather, "
+          f"{tape.write_time:.1f} s to write, {tape.import_time:.1f} s to load rerun); open it with: seriate view {folder}")
 
 
 def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -> None:

@@ -1,0 +1,117 @@
+"""Reads the running simulation into a :class:`~seriate.recording.tape.Tape`: the visual shapes of
+the table, both humanoids (one part per link, boxes and spheres from their URDFs as PyBullet loaded
+them) and the cups, then at each frame of the child's camera the parts' world poses, the palms,
+the grasps, the caretaker's gaze target, the child's eye, its image and attention.
+
+Only the recording reads this; nothing of it goes back to the child.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pybullet as p
+
+from .tape import Part, Sample, Shape, Tape
+
+PALMS = (("caretaker", "left"), ("caretaker", "right"), ("child", "left"), ("child", "right"))
+
+
+def _link_names(body: int, client: int) -> dict[int, str]:
+    names = {-1: p.getBodyInfo(body, physicsClientId=client)[0].decode() or "base"}
+    for j in range(p.getNumJoints(body, physicsClientId=client)):
+        names[j] = p.getJointInfo(body, j, physicsClientId=client)[12].decode()
+    return names
+
+
+def _shapes(body: int, client: int) -> dict[int, list[Shape]]:
+    """Visual shapes per link index; their frames are relative to the link's inertial frame
+    (PyBullet's convention), which is the frame whose pose :meth:`SceneCapture.poses` reads."""
+    out: dict[int, list[Shape]] = {}
+    for d in p.getVisualShapeData(body, physicsClientId=client):
+        link, geom, dims, pos, orn, rgba = d[1], d[2], d[3], d[5], d[6], d[7]
+        if geom == p.GEOM_BOX:
+            shape = Shape("box", tuple(float(x) for x in dims[:3]), tuple(pos), tuple(orn), tuple(rgba))
+        elif geom == p.GEOM_SPHERE:
+            r = float(dims[0])
+            shape = Shape("sphere", (r, r, r), tuple(pos), tuple(orn), tuple(rgba))
+        else:  # cylinders, capsules, meshes: drawn as their bounding box
+            shape = Shape("box", tuple(float(x) for x in dims[:3]), tuple(pos), tuple(orn), tuple(rgba))
+        out.setdefault(link, []).append(shape)
+    return out
+
+
+class SceneCapture:
+    """One phase's world: its parts, and a :class:`Sample` at each call of :meth:`sample`."""
+
+    def __init__(self, scene, tape: Tape, phase: str, log=None):
+        self.scene, self.tape, self.log = scene, tape, log
+        c = scene.client
+        self.client = c
+        self.bodies: list[tuple[int, list[int]]] = []  # (body, link indices) in part order
+        parts: list[Part] = []
+
+        def add(body: int, prefix: str, single: str | None = None) -> None:
+            shapes = _shapes(body, c)
+            names = _link_names(body, c)
+            links = sorted(shapes)
+            for lk in links:
+                if single is None:
+                    path = f"{prefix}/{names[lk]}"
+                else:
+                    path = f"{prefix}/{single}" + (f"/{names[lk]}" if len(links) > 1 else "")
+                parts.append(Part(path, tuple(shapes[lk])))
+            self.bodies.append((body, links))
+
+        add(scene.table_id, "world", "table")
+        for robot, r in scene.robots.items():
+            add(r.body_id, f"world/{robot}")
+        for cup in sorted(scene.cups, key=lambda cu: cu.index):
+            add(cup.body_id, "world/cups", cup.name)
+        self.palms = [(scene.robots[robot].body_id, scene.palm_link(robot, side)) for robot, side in PALMS]
+        self.phase = tape.begin(phase, parts, scene.table_top_z)
+
+    def poses(self) -> np.ndarray:
+        c = self.client
+        rows = []
+        for body, links in self.bodies:
+            joints = [lk for lk in links if lk >= 0]
+            states = p.getLinkStates(body, joints, physicsClientId=c) if joints else []  # as of the last step
+            by_link = dict(zip(joints, states))
+            for lk in links:
+                if lk < 0:
+                    pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=c)
+                else:
+                    pos, orn = by_link[lk][0], by_link[lk][1]  # the link's inertial (COM) frame
+                rows.append((*pos, *orn))
+        return np.array(rows, float)
+
+    def sample(self, t: float, source, focus: int, V_SA, V_I, positions, object_ids) -> None:
+        """Record the world now (call right after a physics step: link states are read as of
+        that step), the child's eye, its image if one is due, and its attention."""
+        t0 = time.perf_counter()
+        c = self.client
+        ph = self.phase
+        if not ph.object_ids:
+            ph.object_ids = tuple(object_ids)
+        palms = np.array([p.getLinkState(b, lk, physicsClientId=c)[4]
+                          for b, lk in self.palms], float)
+        held = tuple(f"{robot}.{side}" for robot, side in self.scene.grasps)
+        gaze = getattr(self.log, "gaze_target", None)
+        gaze = np.asarray(gaze, float) if gaze is not None else np.full(3, np.nan)
+        shots = getattr(source, "last_images", None) or []
+        eye = shots[0].eye if shots else np.full(3, np.nan)
+        forward = shots[0].forward if shots else np.full(3, np.nan)
+        image = labels = None
+        if shots and self.tape.wants_image(ph.name, t):
+            image = np.ascontiguousarray(shots[0].rgb[..., :3]).copy()
+            if hasattr(source, "lut"):
+                labels = source.lut(shots[0].seg).reshape(shots[0].seg.shape).astype(np.int16)
+        n = len(ph.object_ids)
+        ph.samples.append(Sample(
+            float(t), self.poses(), palms, held, gaze, np.asarray(eye, float), np.asarray(forward, float),
+            int(focus), np.asarray(V_SA if V_SA is not None else np.zeros(n), float).copy(),
+            np.asarray(V_I if V_I is not None else np.zeros(n), float).copy(),
+            np.asarray(positions, float).copy(), image, labels))
+        self.tape.capture_time += time.perf_counter() - t0

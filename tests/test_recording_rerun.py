@@ -1,0 +1,61 @@
+"""A real episode recorded: the tape the episode gathers (always), and with the viewer extra
+(rerun-sdk) the episode.rrd written from it and read back: the entities are there and the one
+timeline covers the episode."""
+
+import numpy as np
+import pytest
+
+from seriate.config import load_config
+from seriate.episode import run_episode
+from seriate.recording import Tape
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    cfg = load_config(None, {"world.n_cups": 2})
+    tape = Tape()
+    res = run_episode(cfg, "mcs", seed=0, keep_log=True, tape=tape)
+    return tape, res
+
+
+def test_the_episode_fills_the_tape(recorded):
+    tape, res = recorded
+    watch, imit = tape.phases["watching"], tape.phases["imitating"]
+    assert len(watch.samples) == res.watched.frames  # one sample per frame the child saw
+    assert imit.samples and imit.times()[-1] <= res.imitation_time + 1.0
+    images = [s for s in watch.samples if s.image is not None]
+    span = watch.times()[-1] - watch.times()[0]
+    assert abs(len(images) - span * tape.image_fps) <= 2  # 10 images per simulated second
+    assert all(s.labels is not None and s.labels.shape == s.image.shape[:2] for s in images)
+    assert any(s.focus >= 0 for s in watch.samples)  # the child attended to something
+    assert any("caretaker" in h for s in watch.samples for h in s.held)  # the caretaker's acting hand
+    assert any(np.all(np.isfinite(s.gaze_target)) for s in watch.samples)  # and its gaze
+    assert watch.object_ids == res.learned.structure.object_ids
+
+
+def test_the_recording_is_written_and_read_back(recorded, tmp_path):
+    rr = pytest.importorskip("rerun")
+    import pyarrow as pa
+    from seriate.recording.rerun_log import TIMELINE, write_recording
+
+    tape, res = recorded
+    path = write_recording(tmp_path / "episode.rrd", tape, res, res.watched)
+    entities: dict[str, int] = {}
+    t_min, t_max = np.inf, -np.inf
+    for chunk in rr.chunk.RrdReader(path).store().stream():
+        entities[chunk.entity_path] = entities.get(chunk.entity_path, 0) + chunk.num_rows
+        assert set(chunk.timeline_names) <= {TIMELINE}  # one timeline, simulated time
+        if TIMELINE in chunk.timeline_names:
+            column = chunk.to_record_batch().column(TIMELINE)
+            t = np.asarray(column.cast(pa.int64()).to_numpy(zero_copy_only=False), dtype=float) / 1e9  # [ns] -> [s]
+            t_min, t_max = min(t_min, t.min()), max(t_max, t.max())
+    for e in ("/world/table", "/world/cups/cup0", "/world/cups/cup1", "/world/caretaker/head", "/world/child/head",
+              "/world/caretaker_gaze", "/world/child_gaze", "/world/acting_hand", "/eye/image",
+              "/eye/image/attended", "/eye/image/saliency", "/attention/saliency/cup0",
+              "/attention/inhibition/cup1", "/retrieval/goal1/shape", "/retrieval/commands", "/log/caretaker",
+              "/log/child", "/structure/graph", "/structure/summary"):
+        assert e in entities, e
+    assert entities["/world/cups/cup0"] >= len(tape.phases["watching"].samples)  # posed per frame
+    assert t_min <= 0.5
+    assert t_max >= res.demo_time + res.imitation_time - 1.0  # covers the imitation after the demonstration
+    assert t_max <= res.demo_time + res.imitation_time + 1.0

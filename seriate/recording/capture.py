@@ -26,8 +26,8 @@ def _link_names(body: int, client: int) -> dict[int, str]:
 
 
 def _shapes(body: int, client: int) -> dict[int, list[Shape]]:
-    """Visual shapes per link index; their frames are relative to the link's inertial frame
-    (PyBullet's convention), which is the frame whose pose :meth:`SceneCapture.poses` reads."""
+    """Visual shapes per link index, each in its link's URDF frame (as PyBullet reports them; a cup's
+    floor sits 1.75 mm above its link frame, the underside, not above its centre of mass)."""
     out: dict[int, list[Shape]] = {}
     for d in p.getVisualShapeData(body, physicsClientId=client):
         link, geom, dims, pos, orn, rgba = d[1], d[2], d[3], d[5], d[6], d[7]
@@ -69,10 +69,18 @@ class SceneCapture:
             add(r.body_id, f"world/{robot}")
         for cup in sorted(scene.cups, key=lambda cu: cu.index):
             add(cup.body_id, "world/cups", cup.name)
+        self._base_offset = {}  # body -> the base link frame in its inertial frame
+        for body, _ in self.bodies:
+            info = p.getDynamicsInfo(body, -1, physicsClientId=c)
+            self._base_offset[body] = p.invertTransform(info[3], info[4])
+        for cup in scene.cups:  # maximal-coordinates bodies: PyBullet reports no offset for them
+            self._base_offset[cup.body_id] = p.invertTransform(cup.inertial_pos, cup.inertial_orn)
         self.palms = [(scene.robots[robot].body_id, scene.palm_link(robot, side)) for robot, side in PALMS]
         self.phase = tape.begin(phase, parts, scene.table_top_z)
 
     def poses(self) -> np.ndarray:
+        """(n_parts, 7): each part's URDF link frame in the world (the frame its visual shapes
+        are given in): a link's from its state, a base's from its centre of mass and inertial offset."""
         c = self.client
         rows = []
         for body, links in self.bodies:
@@ -81,9 +89,10 @@ class SceneCapture:
             by_link = dict(zip(joints, states))
             for lk in links:
                 if lk < 0:
-                    pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=c)
+                    com, orn = p.getBasePositionAndOrientation(body, physicsClientId=c)
+                    pos, orn = p.multiplyTransforms(com, orn, *self._base_offset[body])
                 else:
-                    pos, orn = by_link[lk][0], by_link[lk][1]  # the link's inertial (COM) frame
+                    pos, orn = by_link[lk][4], by_link[lk][5]
                 rows.append((*pos, *orn))
         return np.array(rows, float)
 

@@ -21,7 +21,7 @@ class WordsConfig:
     """The learner (sections 3, 5.3.2, 8): word units, associations, bootstrapping."""
 
     eta: float = param(
-        1.0, lo=0.0, lo_open=True, hi=100.0, unit="1/s",
+        0.035, lo=0.0, lo_open=True, hi=100.0, unit="1/s",
         doc="learning rate of the word-referent associations, per second of co-activity",
     )
     word_duration: float = param(

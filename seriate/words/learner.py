@@ -160,17 +160,20 @@ class WordLearner:
         tot = L.sum(axis=4)
         return np.divide(L @ TUNED_CENTRES, tot, out=np.full_like(tot, np.nan), where=tot > 0)
 
-    def response(self, V_E: np.ndarray, columns: np.ndarray, words: np.ndarray | None = None) -> np.ndarray:
-        """(S, n') R of the active word units (or of ``words``' units at 1) on objects with units
-        V_E (S, n', 3, 3) at the learner's columns ``columns`` (-1: an object it never saw)."""
-        W = len(self.words)
-        V = self.V if words is None else np.eye(W)[np.asarray(words)] if W else np.zeros((self.S, 0))
+    def referents(self, V_E: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        """(S, W, n') each word's response on objects with units V_E (S, n', 3, 3) at the
+        learner's columns ``columns`` (-1: an object it never saw): A_wl + a_w sum_u L+_wu a_u(l) / 9."""
         columns = np.asarray(columns)
         A = np.where(columns[None, None, :] >= 0, self.A[:, :, np.maximum(columns, 0)], 0.0)  # (S, W, n')
         a = self.A.max(axis=2, initial=0.0)  # (S, W)
         u = value_units(V_E.reshape(-1, _NF, 3)).reshape(self.S, -1, _NU)  # (S, n', 45)
         match = np.einsum("swu,snu->swn", self.lift(), u) / (3 * _NF)  # in [0, mean selectivity]
-        return np.einsum("sw,swn->sn", V, A + a[..., None] * match)
+        return A + a[..., None] * match
+
+    def response(self, V_E: np.ndarray, columns: np.ndarray, words=None) -> np.ndarray:
+        """(S, n') R of the active word units (or of ``words``' units at 1) on those objects."""
+        V = self.V if words is None else np.eye(len(self.words))[np.asarray(words)]
+        return np.einsum("sw,swn->sn", np.broadcast_to(V, (self.S, len(self.words))), self.referents(V_E, columns))
 
     # --- one child's learned state ------------------------------------------------------------
     def child(self, s: int) -> "WordLearner":

@@ -192,11 +192,11 @@ def run_condition(condition: str, N: int, K: int, seed: int, source: str = "grou
             word = np.array([sub.tests[q][0] for sub in subjects])
             learner.V[:] = 0.0
             learner.hear(word, t)
-            cols = np.arange(n)
+            referents = learner.referents(perception.V_E, np.arange(n))  # (N, W, n), static display
             dwell = np.zeros((N, n))
             for i in range(test_ticks):
                 learner.step(t, dt, tau, None, None, None, learn=False)
-                R = learner.response(perception.V_E, cols)  # the heard word's cue on each object
+                R = np.einsum("sw,swn->sn", learner.V, referents)  # the heard word's cue on each object
                 cue = np.where(perception.visible, np.clip(R, 0.0, 1.0), 0.0)
                 V_SA_O, _, _ = perception.step(t, top_down=cue)
                 if i < hear_ticks:

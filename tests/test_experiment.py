@@ -1,4 +1,4 @@
-"""`seriate experiment` infrastructure: CSV appended per episode, resume, tables, bad input.
+"""`seriate experiment` infrastructure: a one-axis sweep, episodes.csv, resume, tables, bad input.
 
 The episode function here is a small real one: it builds a world-state sequence from a seeded
 random order of nesting moves and classifies it with seriate.analysis (no physics).
@@ -10,10 +10,16 @@ import random
 
 import pytest
 
+import sys
+
+import cloudpickle
+
 from seriate.analysis import classify_acts, summarise, with_criteria
 from seriate.commands import experiment as ex
 from seriate.errors import ConfigError, DataFileError
 from seriate.world.state import WorldState
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the sweep's workers run sweep_small
 
 
 def _state(n, parent):
@@ -45,45 +51,70 @@ def small_episode(model: str, seed: int, n: int = 4, calls: list | None = None) 
             "structure": "", "simulated_time": 1.0, "wall_time": 0.0, "error": ""}
 
 
-def test_rows_appended_and_resumed(tmp_path):
-    path = tmp_path / "run" / ex.CSV_FILE
-    calls = []
+def sweep_small(cfg, model, seed, rescramble, cache):
+    """``small_episode`` as the sweep's workers call an episode function."""
+    marks = __import__("os").environ.get("SERIATE_TEST_EXPERIMENT_DIR")
+    if marks and seed >= 10:
+        __import__("time").sleep(0.4)
+    return small_episode(model, seed, n=cfg.world.n_cups)
+
+
+def _plan(models, seeds):
+    return ex.experiment_plan(models, seeds, 4, "ground_truth", False, code="test")
+
+
+def test_rows_written_and_resumed(tmp_path):
+    """The experiment is a one-axis sweep: episodes.csv in seed order, resume, new seeds only."""
+    folder = tmp_path / "run"
     err = io.StringIO()
-    rows = ex.run_experiment(lambda m, s: small_episode(m, s, calls=calls), ("forward", "mcs"),
-                             [0, 1, 2], path, stream=err)
-    assert len(rows) == 6 and len(calls) == 6
-    assert "6/6" in err.getvalue()
-    with path.open() as fh:
+    rows = ex.run_experiment(_plan(("forward", "mcs"), [0, 1, 2]), folder, 1, sweep_small, stream=err)
+    assert len(rows) == 6 and "6/6" in err.getvalue() and "\r" not in err.getvalue()
+    with (folder / ex.CSV_FILE).open() as fh:
         on_disk = list(csv.DictReader(fh))
     # a seed's models run together (they share its demonstration)
     assert [(r["model"], r["seed"]) for r in on_disk] == [(m, str(s)) for s in (0, 1, 2) for m in ("forward", "mcs")]
-    # resume: nothing new to do for the same seeds; new seeds only run the missing pairs
-    calls.clear()
-    rows = ex.run_experiment(lambda m, s: small_episode(m, s, calls=calls), ("forward", "mcs"),
-                             [0, 1, 2, 3], path, stream=io.StringIO())
-    assert calls == [("forward", 3), ("mcs", 3)]
-    assert len(rows) == 8
+    assert on_disk == [{k: str(v) for k, v in small_episode(r["model"], int(r["seed"])).items()
+                        if k != "wall_time"} | {"wall_time": r["wall_time"]} for r in on_disk]
+    # resume: only the missing pairs of the new seed run
+    err = io.StringIO()
+    rows = ex.run_experiment(_plan(("forward", "mcs"), [0, 1, 2, 3]), folder, 1, sweep_small, stream=err)
+    assert "resuming: 6 of 8 episodes already done" in err.getvalue() and "2/2" in err.getvalue()
+    assert len(rows) == 8 and (folder / "results.csv").exists() and (folder / "points.csv").exists()
 
 
-def test_interrupted_episode_loses_nothing_finished(tmp_path):
-    path = tmp_path / ex.CSV_FILE
+def test_interrupted_experiment_keeps_finished_episodes(tmp_path, monkeypatch, capsys):
+    """Ctrl-C: exit 130, episodes.csv holds every finished episode; a legacy line cut short by a
+    kill mid-write is dropped on reading."""
+    import os
+    import signal
+    import threading
+    import time
 
-    def episode(m, s):
-        if s == 2:
-            raise KeyboardInterrupt
-        return small_episode(m, s)
+    from seriate.cli import main
 
-    with pytest.raises(KeyboardInterrupt):
-        ex.run_experiment(episode, ("callback",), [0, 1, 2, 3], path, stream=io.StringIO())
-    assert [r["seed"] for r in ex.read_rows(path)] == ["0", "1"]
-    # a line cut short by a kill mid-write is dropped on resume
+    monkeypatch.setenv("SERIATE_TEST_EXPERIMENT_DIR", str(tmp_path))
+    monkeypatch.setattr(ex, "EPISODE_FN", sweep_small)
+    folder = tmp_path / "run"
+
+    def interrupt():
+        t0 = time.time()
+        while time.time() - t0 < 120 and len(list((folder / "episodes").glob("*.json"))) < 2:
+            time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt, daemon=True).start()
+    argv = ["experiment", "--models", "callback", "--seed-base", "10", "-K", "8", "--cups", "3",
+            "--source", "ground_truth", "--workers", "1", "--out", str(folder)]
+    assert main(argv) == 130
+    kept = ex.read_rows(folder / ex.CSV_FILE)
+    assert 2 <= len(kept) < 8 and all(r["model"] == "callback" for r in kept)
+    capsys.readouterr()
+    path = tmp_path / "legacy.csv"
+    ex._rewrite(path, kept)
     with path.open("a") as fh:
         fh.write("callback,7,4,False,Tr")
-    rows = ex.read_rows(path)
-    assert [r["seed"] for r in rows] == ["0", "1"]
+    assert [r["seed"] for r in ex.read_rows(path)] == [r["seed"] for r in kept]
     assert path.read_text().endswith("\n")
-    rows = ex.run_experiment(small_episode, ("callback",), [0, 1, 2, 3], path, stream=io.StringIO())
-    assert sorted(int(r["seed"]) for r in rows) == [0, 1, 2, 3]
 
 
 def test_tables_give_frequencies():
@@ -131,12 +162,15 @@ def test_cli_bad_input_exit_code(capsys):
 def test_progress_is_line_by_line_in_a_log():
     """Not a terminal: no carriage return, a line every few percent (issue 11)."""
     err = io.StringIO()
-    ex.run_experiment(small_episode, ("forward", "callback", "mcs"), list(range(20)),
-                      _tmp_csv(), stream=err)
+    bar = ex.Progress(60, err)
+    for k in range(60):
+        bar.show(f"item {k}")
+        bar.step(f"item {k}", error=int(k == 30))
+    bar.finish()
     text = err.getvalue()
     assert "\r" not in text
     lines = text.splitlines()
-    assert 10 <= len(lines) <= 21 and lines[-1].startswith("100.0% 60/60")
+    assert 10 <= len(lines) <= 21 and lines[-1].startswith("100.0% 60/60") and "errors 1" in lines[-1]
 
     class Tty(io.StringIO):
         def isatty(self):
@@ -148,21 +182,6 @@ def test_progress_is_line_by_line_in_a_log():
         bar.step(f"item {k}")
     bar.finish()
     assert tty.getvalue().count("\r") == 3 and "3/3" in tty.getvalue()
-
-
-def _tmp_csv():
-    import tempfile
-    from pathlib import Path
-
-    return Path(tempfile.mkdtemp()) / ex.CSV_FILE
-
-
-def test_resume_says_how_many_are_done(tmp_path):
-    path = tmp_path / ex.CSV_FILE
-    ex.run_experiment(small_episode, ("mcs",), [0, 1], path, stream=io.StringIO())
-    err = io.StringIO()
-    ex.run_experiment(small_episode, ("mcs", "forward"), [0, 1, 2], path, stream=err)
-    assert "resuming: 2 of 6 episodes already done" in err.getvalue()
 
 
 def _settings(**changes):
@@ -232,6 +251,26 @@ def test_cli_resume_refuses_other_cups(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "was run with cups = 3, this run has 4" in err
     assert not (out / ex.CSV_FILE).exists()
+
+
+def test_real_episode_with_figures_and_resume(tmp_path, capsys):
+    """One real 2-cup ground-truth episode through the command (a worker process builds its own
+    PyBullet client); --figures writes its folder; the same command again runs nothing."""
+    from seriate.cli import main
+
+    out = tmp_path / "run"
+    argv = ["experiment", "-K", "1", "--models", "mcs", "--cups", "2", "--source", "ground_truth",
+            "--figures", "--workers", "1", "--out", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    rows = ex.read_rows(out / ex.CSV_FILE)
+    assert len(rows) == 1 and rows[0]["model"] == "mcs" and rows[0]["n_cups"] == "2" and not rows[0]["error"]
+    assert int(rows[0]["acts"]) >= 1 and "model mcs: 1 episodes" in text
+    assert (out / "mcs-seed0" / "episode.json").exists() and "figures and animation" in text
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "resuming: 1 of 1 episodes already done" in captured.err
+    assert ex.read_rows(out / ex.CSV_FILE) == rows
 
 
 # -- issue 6's acceptance runs (live episodes, ~15 min on 2 cores): SERIATE_ACCEPTANCE=1 ----------

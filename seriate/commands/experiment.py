@@ -1,13 +1,17 @@
 """``seriate experiment``: K episodes per retrieval model over random layouts; strategy tables.
 
 Each episode (``seriate.episode.run_episode``: the caretaker demonstrates, the child watches
-through its camera and learns, then imitates with the retrieval model) gives one result row.
-Rows are appended to ``episodes.csv`` in the run folder as each episode finishes (flushed and
-synced), so an interrupted experiment loses no finished episode; ``--resume`` (or re-running
-with the same ``--out``) skips the (model, seed) pairs already in the file. At the end a table
-per model gives the frequency of each method (share of combining acts), of each criterion
-(share of choices) and of complete seriation (share of episodes); it is also written to
-``tables.txt``. Progress goes to stderr (a bar on a terminal, a line every 5 % in a log).
+through its camera and learns, then imitates with the retrieval model) gives one result row. The
+experiment is a sweep with one axis, the retrieval model (``seriate.sweep``): the episodes run on
+an embedded Dask cluster (``--workers N``, default one per core), a seed's models share its
+demonstration, and each result is one file under ``episodes/`` written as it finishes, so an
+interrupted experiment loses no finished episode; re-running with the same ``--out`` skips them
+("resuming: N of M episodes already done"). ``episodes.csv`` (one row per episode, this
+command's own columns) is rewritten from those files at the end, with the sweep's
+``results.csv`` and ``points.csv`` beside it. A table per model gives the frequency of each
+method (share of combining acts), of each criterion (share of choices) and of complete
+seriation (share of episodes); it is also written to ``tables.txt``. Progress goes to stderr (a
+bar on a terminal, a line every 5 % in a log).
 
 A resumed folder must have been run with the same settings that shape an episode (cups, frame
 source, rescramble, stream, the whole configuration and the code version, kept in
@@ -23,7 +27,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Callable, Iterable, TextIO
+from typing import Iterable, TextIO
 
 from ..analysis import CRITERIA, METHODS
 from ..errors import ConfigError, DataFileError, SeriateError
@@ -36,7 +40,6 @@ TABLES_FILE = "tables.txt"
 COLUMNS = ("model", "seed", "n_cups", "rescramble", "complete", "acts", *METHODS, *CRITERIA,
            "actions", "structure", "simulated_time", "wall_time", "error")
 
-EpisodeFn = Callable[[str, int], dict]
 
 
 def parse_models(text: str) -> tuple[str, ...]:
@@ -83,34 +86,6 @@ def _rewrite(path: Path, rows: list[dict]) -> None:
         w.writeheader()
         w.writerows(rows)
     os.replace(tmp, path)
-
-
-class RowWriter:
-    """Appends rows to the CSV file, flushed and synced after each one."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        new = not path.exists() or path.stat().st_size == 0
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self.fh = path.open("a", newline="")
-        except OSError as exc:
-            raise SeriateError(f"cannot write {str(path)!r}: {exc.strerror}") from None
-        self.w = csv.DictWriter(self.fh, COLUMNS, extrasaction="ignore")
-        if new:
-            self.w.writeheader()
-            self._sync()
-
-    def write(self, row: dict) -> None:
-        self.w.writerow({k: row.get(k, "") for k in COLUMNS})
-        self._sync()
-
-    def _sync(self) -> None:
-        self.fh.flush()
-        os.fsync(self.fh.fileno())
-
-    def close(self) -> None:
-        self.fh.close()
 
 
 # ------------------------------------------------------------------------------------ progress
@@ -194,31 +169,96 @@ def stream_cups(stream: str) -> int:
 
 
 # -------------------------------------------------------------------------------------- running
-def run_experiment(episode: EpisodeFn, models: Iterable[str], seeds: list[int], csv_path: Path,
-                   stream: TextIO = sys.stderr) -> list[dict]:
-    """Run ``episode(model, seed)`` for every pair not yet in ``csv_path``; return all rows."""
-    rows = read_rows(csv_path)
-    have = {(r["model"], int(r["seed"])) for r in rows}
-    models = tuple(models)
-    todo = [(m, s) for s in seeds for m in models if (m, s) not in have]  # a seed's models together
-    total = len(seeds) * len(models)
-    if len(todo) < total:
-        stream.write(f"resuming: {total - len(todo)} of {total} episodes already done\n")
-    bar = Progress(len(todo), stream)
-    writer = RowWriter(csv_path)
+def episode(cfg, model: str, seed: int, rescramble: bool, cache: dict, stream: str | None = None,
+            figures: str | None = None) -> dict:
+    """One experiment episode in a worker (``seriate.sweep.tasks`` episode function): its row;
+    ``figures``: write its folder ``<figures>/<model>-seed<seed>/`` (Figures 3-5, animation)."""
+    from ..episode import run_episode, write_outputs
+    from ..quiet import quiet_import_pybullet
+
+    quiet_import_pybullet()
     try:
-        for m, s in todo:
-            bar.show(f"{m} seed {s}")
-            row = dict(episode(m, s))
-            row.setdefault("model", m)
-            row.setdefault("seed", s)
-            writer.write(row)
-            rows.append({k: str(row.get(k, "")) for k in COLUMNS})
-            bar.step(f"{m} seed {s}", error=bool(row.get("error")))
-    finally:
-        writer.close()
-        bar.finish()
+        res = run_episode(cfg, model, seed, rescramble=rescramble, cache=cache, stream=stream,
+                          keep_images=figures is not None)
+    except SeriateError as exc:  # one episode's failure (a layout, a solver) is a row, not the end
+        return {"model": model, "seed": seed, "n_cups": cfg.world.n_cups, "rescramble": rescramble,
+                "complete": False, "acts": 0, "error": str(exc)[:300]}
+    if figures is not None:
+        write_outputs(res, Path(figures) / f"{model}-seed{seed}")
+    return res.row()
+
+
+def experiment_rows(results: list[dict], plan) -> list[dict]:
+    """episodes.csv rows (COLUMNS, as text) of the sweep's result data, in the plan's order."""
+    out = []
+    for e, d in zip(plan.episodes, results):
+        row = dict(d.get("row") or {})
+        row.setdefault("model", e.model)
+        row.setdefault("seed", e.seed)
+        row.setdefault("n_cups", e.config.world.n_cups)
+        row.setdefault("rescramble", e.rescramble)
+        row.setdefault("complete", False)
+        row.setdefault("acts", 0)
+        if d.get("error") and not row.get("error"):
+            row["error"] = d["error"]
+        out.append({k: str(row.get(k, "")) for k in COLUMNS})
+    return out
+
+
+def experiment_plan(models: Iterable[str], seeds: list[int], cups: int, source: str, rescramble: bool,
+                    config: str | None = None, extra: dict | None = None, code: str | None = None):
+    """The sweep of an experiment: one axis, the retrieval model; a seed's models side by side
+    (they share its demonstration)."""
+    from ..sweep.spec import build_plan
+
+    plan = build_plan([("retrieval_model", list(models))], seeds, config=config,
+                      settings={"cups": cups, "source": source, "rescramble": rescramble}, extra=extra, code=code)
+    order = sorted(range(len(plan.episodes)), key=lambda i: (plan.episodes[i].seed, i))
+    plan.episodes = [plan.episodes[i] for i in order]
+    return plan
+
+
+EPISODE_FN = None  # the episode function the workers run (None: ``episode`` above)
+
+
+def run_experiment(plan, folder: Path, workers: int | None = None, episode_fn=None,
+                   stream: TextIO | None = None) -> list[dict]:
+    """Run the plan's episodes not yet in ``folder`` on the sweep machinery; write episodes.csv;
+    return its rows."""
+    from ..sweep.runner import Where, done_results, run_sweep
+
+    stream = stream if stream is not None else sys.stderr
+    try:
+        run_sweep(plan, folder, Where(workers=workers), episode_fn, stream=_Renamed(stream))
+    finally:  # also after Ctrl-C: episodes.csv holds every finished episode
+        have = done_results(plan, folder)
+        done = [e for e in plan.episodes if e.key in have]
+        from ..sweep.spec import Plan
+
+        part = Plan(plan.axes, plan.combine, plan.seeds, plan.base, plan.model, plan.rescramble,
+                    plan.points, done, plan.code)
+        rows = experiment_rows([have[e.key] for e in done], part)
+        _rewrite(folder / CSV_FILE, rows)
     return rows
+
+
+class _Renamed:
+    """The sweep's resume line in this command's words."""
+
+    def __init__(self, stream: TextIO):
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        if text.startswith("resuming: ") and text.rstrip().endswith(" done"):
+            text = text.rstrip()[: -len(" done")] + " episodes already done\n"
+        return self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+    def isatty(self) -> bool:
+        isatty = getattr(self.stream, "isatty", None)
+        return bool(isatty and isatty())
 
 
 def _truthy(v) -> bool:
@@ -269,17 +309,22 @@ def add_arguments(parser) -> None:
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="run folder (default runs/experiment-<timestamp>/); re-use it to resume")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="worker processes of the embedded Dask cluster (default one per core)")
 
 
 def run(args) -> int:
+    from functools import partial
+
     from ..config import load_config
 
     models = parse_models(args.models)
     k = check_k(args.episodes)
     if args.seed_base < 0 or args.seed_base + k - 1 > 2**31 - 1:
         raise ConfigError(f"--seed-base {args.seed_base}: seeds must lie in 0 .. 2**31 - 1")
-    from ..episode import run_episode, write_outputs
-
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers {workers}: at least 1")
     if args.figures:
         try:
             import matplotlib  # noqa: F401
@@ -296,32 +341,20 @@ def run(args) -> int:
     cfg = load_config(args.config, {"world.n_cups": cups, "camera.source": args.source})
     folder = Path(args.out) if args.out else Path("runs") / time.strftime("experiment-%Y%m%d-%H%M%S")
     seeds = list(range(args.seed_base, args.seed_base + k))
-    check_resume(folder, episode_settings(cfg, args.rescramble or args.stream is not None, args.stream),
-                 read_rows(folder / CSV_FILE))
-
-    cache: dict = {}
-
-    def episode(model: str, seed: int) -> dict:
-        # the demonstration and what the child learned from it are shared by a seed's models
-        if cache.get("seed") != seed:
-            cache.clear()
-            cache["seed"] = seed
-        try:
-            res = run_episode(cfg, model, seed, rescramble=args.rescramble, cache=cache,
-                              stream=args.stream, keep_images=args.figures)
-            if args.figures:
-                out = folder / f"{model}-seed{seed}"
-                write_outputs(res, out)
-                print(f"\n{model}, seed {seed}: {res.actions_text() or 'no action'}\n"
-                      f"  structure built: {res.structure_text()} ({'complete seriation' if res.complete else 'not complete'})"
-                      f"\n  figures and animation: {out}", flush=True)
-            return res.row()
-        except SeriateError as exc:  # one episode's failure (a layout, a solver) is a row, not the end
-            return {"model": model, "seed": seed, "n_cups": cfg.world.n_cups, "rescramble": args.rescramble,
-                    "complete": False, "acts": 0, "error": str(exc)[:300]}
-
-    rows = run_experiment(episode, models, seeds, folder / CSV_FILE)
-    text = tables([r for r in rows if int(r["seed"]) in set(seeds)], models)
+    rescramble = bool(args.rescramble or args.stream is not None)  # a stream's cups come rescrambled
+    settings = episode_settings(cfg, rescramble, args.stream)
+    check_resume(folder, settings, read_rows(folder / CSV_FILE))
+    plan = experiment_plan(models, seeds, cfg.world.n_cups, cfg.camera.source, rescramble, args.config,
+                           {"stream": settings["stream"]} if args.stream else None)
+    fn = EPISODE_FN or partial(episode, stream=str(Path(args.stream).resolve()) if args.stream else None,
+                               figures=str(folder.resolve()) if args.figures else None)
+    rows = run_experiment(plan, folder, workers, fn)
+    if args.figures:
+        for r in rows:
+            print(f"\n{r['model']}, seed {r['seed']}: {r['actions'] or 'no action'}\n"
+                  f"  structure built: {r['structure']} ({'complete seriation' if _truthy(r['complete']) else 'not complete'})"
+                  f"\n  figures and animation: {folder / (r['model'] + '-seed' + r['seed'])}", flush=True)
+    text = tables(rows, models)
     try:
         (folder / TABLES_FILE).write_text(text + "\n")
     except OSError as exc:

@@ -243,21 +243,24 @@ def _digest(data: Any) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
-def episode_keys(cfg, seed: int, model: str, rescramble: bool, code: str) -> tuple[str, str]:
-    """(key, demo_key): hashes of everything that shapes the episode, and its demonstration."""
+def episode_keys(cfg, seed: int, model: str, rescramble: bool, code: str,
+                 extra: Mapping | None = None) -> tuple[str, str]:
+    """(key, demo_key): hashes of everything that shapes the episode, and its demonstration;
+    ``extra``: more that shapes both (e.g. the recorded stream an experiment learns from)."""
     d = cfg.to_dict()
     d["world"]["seed"] = seed
     for s in IDLE_SECTIONS:
         d.pop(s, None)
-    key = _digest({"config": d, "seed": seed, "model": model, "rescramble": bool(rescramble), "code": code})
+    more = {"extra": dict(extra)} if extra else {}
+    key = _digest({"config": d, "seed": seed, "model": model, "rescramble": bool(rescramble), "code": code, **more})
     demo = {s: d[s] for s in DEMO_SECTIONS}
     demo["retrieval"] = {k: v for k, v in demo["retrieval"].items() if k != "model"}
-    return key, _digest({"demo": demo, "seed": seed, "code": code})
+    return key, _digest({"demo": demo, "seed": seed, "code": code, **more})
 
 
 def build_plan(axes: list[tuple[str, Any]], seeds: Any, combine: str = "grid", config: str | None = None,
                base: Mapping | None = None, settings: Mapping | None = None, stage: str | None = None,
-               code: str | None = None) -> Plan:
+               code: str | None = None, extra: Mapping | None = None) -> Plan:
     """Validate everything and expand the axes and seeds into episodes (ConfigError naming the
     first bad field or value). ``settings``: base values of cups, source, retrieval_model,
     rescramble."""
@@ -348,7 +351,7 @@ def build_plan(axes: list[tuple[str, Any]], seeds: Any, combine: str = "grid", c
             raise ConfigError(f"parameter point {where}: {exc}") from None
         for seed in seed_list:
             ecfg = dataclasses.replace(pcfg, world=dataclasses.replace(pcfg.world, seed=seed))
-            key, demo_key = episode_keys(ecfg, seed, pmodel, presc, code)
+            key, demo_key = episode_keys(ecfg, seed, pmodel, presc, code, extra)
             plan.episodes.append(Episode(point, seed, pmodel, presc, ecfg, key, demo_key))
     return plan
 

@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from seriate.paths import calibration_dir
@@ -49,11 +50,11 @@ def test_stop_signal_during_run_sends_torque_off(emulator, tmp_path, signum):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         lines = []
-        while not any(line.startswith("playing") for line in lines):
+        while not any(line.startswith("torque on: streaming") for line in lines):
             line = run.stdout.readline()
             assert line, (lines, run.stderr.read())
             lines.append(line)
-        time.sleep(0.6)  # torque on, the arm moving towards its first waypoint
+        time.sleep(0.5)  # torque on, the arm moving
         assert run.poll() is None
         run.send_signal(signum)
         out, err = run.communicate(timeout=20)
@@ -69,6 +70,9 @@ def test_stop_signal_during_run_sends_torque_off(emulator, tmp_path, signum):
     assert s.torque_mask == 0
     assert s.faults == 0 and s.counters.watchdog_trips == 0  # torque went off by request, not by the watchdog
     assert not (folder / "robota_run.json").exists()  # not a finished run
+    assert f"cycles played before {name} are logged in" in out, (out, err)
+    log = np.load(folder / "robota_log.npz")  # what was played is kept
+    assert len(log["t"]) > 10 and log["torque"][-1] == 0x1F and (folder / "robota_log.csv").is_file()
 
 
 def test_sigterm_during_calibration_verification_sends_torque_off(emulator):

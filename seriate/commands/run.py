@@ -105,7 +105,7 @@ def _run(args: argparse.Namespace, arms: list) -> int:
     from ..robota_driver.driver import RobotaDriver, fault_names
     from ..robota_driver.errors import RobotaDeviceFault
     from ..robota_driver.emulator import RobotaEmulator
-    from ..robota_driver.player import arm_model, play, write_log
+    from ..robota_driver.player import PlayLog, arm_model, play, write_log
     from ..robota_driver.pty_server import PtyServer
     from ..robota_driver.workspace import MOTOR_TARGETS_FILE, WorkspaceMap, load_motor_targets, waypoints
 
@@ -126,6 +126,7 @@ def _run(args: argparse.Namespace, arms: list) -> int:
         server = PtyServer(RobotaEmulator(cfg.robota.emulator))
         port = server.start()
         print(f"emulated Robota arm on {port}")
+    log = PlayLog()  # filled as the arm moves: kept if the run is cut short
     try:
         with RobotaDriver(port, config=cfg.robota) as arm:
             arms.append(arm)
@@ -142,7 +143,8 @@ def _run(args: argparse.Namespace, arms: list) -> int:
                 print(f"cleared the latched fault ({fault_names(faults)})")
             print(f"playing {len(moves)} moves ({len(path)} waypoints) from {folder} on device "
                   f"{arm.info.device_id:#010x} at {cfg.robota.rate:g} Hz")
-            result = play(arm, model, path, cfg.robota, cfg.control)
+            result = play(arm, model, path, cfg.robota, cfg.control, log=log,
+                          on_torque_on=lambda: print("torque on: streaming joint targets (Ctrl-C stops, torque off)"))
             counters = arm.read_state().counters
         npz, csv_path = write_log(folder, result.log, model.joint_names)
         summary = {
@@ -157,6 +159,11 @@ def _run(args: argparse.Namespace, arms: list) -> int:
         tmp = folder / (SUMMARY_FILE + ".tmp")
         tmp.write_text(json.dumps(summary, indent=2) + "\n")
         os.replace(tmp, folder / SUMMARY_FILE)
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: torque went off as the block ended
+        if log.t:
+            npz, _ = write_log(folder, log, model.joint_names)
+            print(f"the {len(log.t)} cycles played before {signal_of(exc).name} are logged in {folder / npz.name}")
+        raise
     finally:
         if server is not None:
             server.stop()

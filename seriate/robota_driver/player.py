@@ -17,6 +17,7 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -79,15 +80,22 @@ def arm_model(urdf: str | Path, driver: RobotaDriver) -> RobotModel:
 
 
 def play(driver: RobotaDriver, model: RobotModel, path: list[Waypoint], config: RobotaConfig,
-         control: ControlConfig | None = None) -> PlayResult:
-    """Drive the hand through ``path`` (torque on first, back to the start posture at the end)."""
+         control: ControlConfig | None = None, log: PlayLog | None = None,
+         on_torque_on: Callable[[], None] | None = None) -> PlayResult:
+    """Drive the hand through ``path`` (torque on first, back to the start posture at the end).
+
+    ``log`` (a fresh PlayLog if None) is filled as the arm moves, so a caller that passes one
+    keeps what was played when the run is cut short (an error, Ctrl-C, SIGTERM).
+    """
     play_cfg = config.play
     ctrl = control or ControlConfig()
     ctrl = dataclasses.replace(ctrl, max_joint_speed=min(ctrl.max_joint_speed, config.max_speed))
     ik = make_solver("qp", model, model.joint_names, hand_frame=HAND_FRAME, config=ctrl)
     dt = 1.0 / config.rate  # [s]
-    log = PlayLog()
+    log = PlayLog() if log is None else log
     start = driver.torque_on()
+    if on_torque_on is not None:
+        on_torque_on()
     q_start = np.clip(start.q, model.q_min, model.q_max)
     q = q_start.copy()
     reached: list[bool] = []

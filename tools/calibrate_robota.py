@@ -25,7 +25,6 @@ from seriate.robota_driver.driver import RobotaDriver
 from seriate.robota_driver.emulator import RobotaEmulator
 from seriate.robota_driver.pty_server import PtyServer
 from seriate.robota_driver.signals import exit_code, signal_of, stop_signals_unwind, torque_report
-from seriate.robots.robota import ROBOTA_JOINTS
 
 
 def main(argv=None) -> int:
@@ -61,7 +60,7 @@ def _main(args) -> int:
             if args.verify_only:
                 cal = load_calibration(args.verify_only)
             else:
-                cal = C.calibrate(arm, operator, ROBOTA_JOINTS[: arm.n_joints])
+                cal = C.calibrate(arm, operator, arm.joint_names)  # the URDF's joints, in its order
                 out = args.out or default_calibration_path(cal.device_id)
                 save_calibration(cal, out)
                 print(f"wrote {out}")

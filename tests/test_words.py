@@ -185,3 +185,26 @@ def test_yu_smith_writes_every_test_trial_and_ends_with_its_json(tmp_path, capsy
     assert abs(np.mean(correct) - acc["accuracy"]) < 1e-3
     assert (out / "child-4x4.json").exists()
     assert main(["words", "show", "--child", str(out / "child-4x4.json")]) == 0
+
+
+def test_a_saved_child_learns_on_over_two_episodes(tmp_path, capsys):
+    from seriate.vision.stream import save_stream
+
+    objects = novel_objects(3, np.random.default_rng(6))
+    stream = tmp_path / "features.npz"
+    save_stream(stream, list(_stream(objects, [[0, 1], [1, 2]], seconds=1.0)))
+    child = tmp_path / "child.json"
+    for k, words in enumerate((["the", "dax"], ["the", "wug"])):
+        utter = tmp_path / f"u{k}.json"
+        utter.write_text(json.dumps([{"t": 0.2, "words": words}]))
+        assert main(["words", "learn", "--stream", str(stream), "--utterances", str(utter), "--child", str(child)]) == 0
+    grown = WordLearner.load(child, WordsConfig())
+    assert grown.words == ["the", "dax", "wug"]  # the second episode kept the first's words
+    assert grown.A[0, grown.words.index("dax")].sum() > 0 and grown.A[0, grown.words.index("wug")].sum() > 0
+    assert grown.m[0, grown.words.index("the")] > grown.m[0, grown.words.index("dax")]  # heard twice
+    capsys.readouterr()
+    bad = tmp_path / "bad.json"
+    bad.write_text("[{\"words\": [\"a\"]}]")
+    assert main(["words", "learn", "--stream", str(stream), "--utterances", str(bad), "--child", str(child)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "utterance file" in err[0]

@@ -9,7 +9,12 @@ states), and gives the process's CPU time (what the wall time would be on an idl
 module imports (once per process) are left out: an untimed 2-cup episode runs first. Last
 line: one JSON object with ratio = wall time / simulated time, cpu_ratio, and target 0.2.
 
-    OMP_NUM_THREADS=1 python benchmarks/episode_bench.py [--cups 5] [--seed 0] [--set camera.eyes=left]
+    OMP_NUM_THREADS=1 python benchmarks/episode_bench.py [--cups 5] [--seed 0] [--set camera.eyes=left] [--rerun]
+
+--rerun: the episode also gathers its Rerun recording (``seriate demo --rerun``; needs the
+viewer extra) and writes it to a temporary episode.rrd; the recording's cost (gathering while
+the episode runs + writing) is given against the episode's own wall time (target at most 10 %),
+and the one-off import of rerun-sdk beside it.
 """
 
 from __future__ import annotations
@@ -30,6 +35,8 @@ def main(argv=None) -> int:
     ap.add_argument("--source", default="camera", choices=("camera", "ground_truth"))
     ap.add_argument("--no-warmup", action="store_true",
                     help="count the module imports too (by default a 2-cup ground-truth episode runs first, untimed)")
+    ap.add_argument("--rerun", action="store_true",
+                    help="also gather and write the episode's Rerun recording; report its cost")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a configuration override, e.g. camera.imitation_fps=30 (TOML value syntax)")
     args = ap.parse_args(argv)
@@ -57,9 +64,33 @@ def main(argv=None) -> int:
         import seriate.vision.eyes  # noqa: F401
 
         run_episode(load_config(None, {"world.n_cups": 2, "camera.source": "ground_truth"}), "mcs", 0)
+    tape = None
+    if args.rerun:
+        from seriate.recording import Tape
+        from seriate.recording.rerun_log import require_rerun
+
+        t0 = time.perf_counter()
+        require_rerun()
+        tape = Tape(import_time=time.perf_counter() - t0)
     cpu0 = time.process_time()
-    res = run_episode(cfg, args.model, args.seed)
+    res = run_episode(cfg, args.model, args.seed, keep_log=args.rerun, tape=tape)
     cpu = time.process_time() - cpu0  # [s] this process's CPU time: the wall time on an idle core
+    rec = {}
+    if tape is not None:
+        import tempfile
+        from pathlib import Path
+
+        from seriate.recording.rerun_log import write_recording
+
+        with tempfile.TemporaryDirectory() as tmp:
+            size = write_recording(Path(tmp) / "episode.rrd", tape, res, res.watched).stat().st_size
+        episode_wall = res.timings.total - tape.capture_time  # the episode without its recording
+        cost = tape.capture_time + tape.write_time
+        rec = {"rerun": True, "capture_s": round(tape.capture_time, 3), "write_s": round(tape.write_time, 3),
+               "import_s": round(tape.import_time, 3), "recording_s": round(cost, 3),
+               "episode_wall_s": round(episode_wall, 3), "recording_share": round(cost / episode_wall, 4),
+               "recording_share_with_import": round((cost + tape.import_time) / episode_wall, 4),
+               "rrd_mb": round(size / 1e6, 2), "recording_target": 0.10}
     t = res.timings
     sim = res.simulated_time
     rows = [("physics", t.physics), ("rendering", t.rendering), ("features", t.features),
@@ -80,7 +111,11 @@ def main(argv=None) -> int:
     ratio = t.total / sim if sim else float("inf")
     print(f"{'CPU time':<14}{cpu:>10.2f}{cpu / t.total if t.total else 0:>8.2f}{cpu / sim if sim else 0:>8.3f}"
           "   (wall exceeds CPU when the machine is shared)")
-    print(json.dumps({"benchmark": "episode_bench", "cups": args.cups, "source": args.source,
+    if rec:
+        print(f"recording     {rec['recording_s']:>10.2f}{rec['recording_share']:>8.3f}   of the episode's "
+              f"{rec['episode_wall_s']:.2f} s (gather {rec['capture_s']:.2f} s + write {rec['write_s']:.2f} s; "
+              f"target <= 0.10); rerun import {rec['import_s']:.2f} s once; {rec['rrd_mb']:.1f} MB")
+    print(json.dumps({"benchmark": "episode_bench", "cups": args.cups, "source": args.source, **rec,
                       "simulated_s": round(sim, 3), "wall_s": round(t.total, 3),
                       "physics_s": round(t.physics, 3), "rendering_s": round(t.rendering, 3),
                       "features_s": round(t.features, 3), "model_s": round(t.model, 3),

@@ -2,9 +2,10 @@
 
 The device has five servos with first-order dynamics (time constant ``tau``, speed capped),
 mechanical stops, joint limits stored on the device and enforced there (goals are clamped into
-them), per-joint torque, a watchdog (torque off and a latched fault when the host goes silent
-with torque on), an emergency stop, and error counters. Fault injection (drop, corrupt or delay
-replies; unplug) lets tests exercise the driver's recovery.
+them; torque-on is refused for a joint outside them), per-joint torque, a watchdog (torque off
+and a latched fault when the host goes silent with torque on), an emergency stop, and error
+counters. Fault injection (drop, corrupt or delay replies; unplug) lets tests exercise the
+driver's recovery.
 
 Transport-free: :meth:`RobotaEmulator.receive` takes bytes from the host and
 :meth:`RobotaEmulator.output` returns the reply bytes that are due. ``pty_server.PtyServer``

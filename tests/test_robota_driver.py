@@ -323,7 +323,8 @@ def test_10000_random_commands_never_pass_the_limits(cal):
     assert emu.torque_mask == 0
 
 
-def test_robota_emulator_subcommand_serves_until_stopped(tmp_path):
+@pytest.mark.parametrize("stop", ["SIGTERM", "SIGHUP"])
+def test_robota_emulator_subcommand_serves_until_stopped(tmp_path, stop):
     import signal
     import subprocess
     import sys
@@ -339,7 +340,7 @@ def test_robota_emulator_subcommand_serves_until_stopped(tmp_path):
             arm.torque_on()
             arm.command(arm.state.q + 0.1)
     finally:
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(getattr(signal, stop))
         out, err = proc.communicate(timeout=10)
     assert proc.returncode == 0, err
     assert not link.exists()

@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     print(server.path, flush=True)
     print(f"Robota emulator (device id {cfg.device_id:#010x}) serving on {server.path}; Ctrl-C to stop",
           file=sys.stderr, flush=True)
-    signal.signal(signal.SIGTERM, lambda *_: server.request_stop())
+    for signum in (signal.SIGTERM, signal.SIGHUP):  # stop cleanly: the link is removed
+        signal.signal(signum, lambda *_: server.request_stop())
     try:
         server.serve_forever()
     except KeyboardInterrupt:

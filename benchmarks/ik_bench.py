@@ -53,6 +53,10 @@ ROBOTS = {  # bench name -> (reference arm, what pink runs on)
     "panda (7 DOF)": "panda",
     "so_arm (5 DOF)": "so_arm",
     "talos (32 DOF)": "talos_arm",
+    # robots the tests never used (issue 12)
+    "ur5 (6 DOF)": "ur5",
+    "talos right arm": "talos_right_arm",
+    "kinova (3 contin.)": "kinova",  # three continuous joints: nq 9, nv 6
 }
 
 
@@ -140,9 +144,10 @@ def _reached(pe: float, re: float) -> bool:
 def _targets(robot: RobotModel, arm: ReferenceArm, ctl: QPController, q_home, n, seed) -> list[Targets]:
     rng = np.random.default_rng(seed)
     out = []
+    lo, hi = np.maximum(ctl.q_min, -np.pi), np.minimum(ctl.q_max, np.pi)  # a continuous joint: one turn
     for _ in range(n):
         q = q_home.copy()
-        q[ctl._iq] = rng.uniform(ctl.q_min, ctl.q_max)
+        ctl._coords.put(q, rng.uniform(lo, hi))
         p, R = robot.frame_pose(q, arm.hand_frame)
         out.append(Targets(hand_position=p, hand_rotation=R if arm.pose_task else None))
     return out
@@ -160,7 +165,7 @@ def bench_robot(label: str, key: str, n_targets: int, seed: int, pink_solvers: l
     robot = RobotModel.from_urdf(reference_urdf(arm.urdf))
     ours = Ours(robot, arm, q_home=None)
     q_home = np.clip(pin.neutral(robot.model), robot.q_min, robot.q_max)
-    q_home[ours.ctl._iq] = ours.ctl.q_posture
+    ours.ctl._coords.put(q_home, ours.ctl.q_posture)  # (cos, sin) of a continuous joint
     ours.q_home = q_home
     osqp_only = Ours(robot, arm, q_home, osqp_only=True)
     q_posture = q_home.copy()  # pink's posture target: mid-range for our joints, home elsewhere

@@ -21,11 +21,15 @@ class Targets:
     hand_position: (3,) [m] target of the controlled hand frame's origin.
     hand_rotation: (3, 3) target orientation of the hand frame (shaping the hand).
     gaze_point: (3,) [m] point the eye frame's optical axis should pass through.
+    hand_axis: (3,) direction the hand frame's +X axis (out of the palm) should point along, the
+    turn about it left free (a 2-D orientation task: "palm facing down" is (0, 0, -1)); not
+    together with hand_rotation.
     """
 
     hand_position: np.ndarray | None = None
     hand_rotation: np.ndarray | None = None
     gaze_point: np.ndarray | None = None
+    hand_axis: np.ndarray | None = None
 
 
 @dataclass

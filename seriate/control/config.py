@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..configbase import param
+from ..configbase import param, validate
 
 
 @dataclass
@@ -71,6 +71,10 @@ class ControlConfig:
     branch_distinct: float = param(
         0.05, lo=0.0, hi=10.0, unit="rad", doc="branch search solutions closer than this in every joint count as one"
     )
+    branch_budget: int = param(
+        20000, lo=1, hi=10_000_000,
+        doc="descent iterations of one branch search over all its seeds (bounds the time a plan can take)",
+    )
     branch_candidates: int = param(3, lo=1, hi=100, doc="solutions of the branch search a plan simulates at most")
     branch_seed: int = param(0, lo=0, hi=2**31 - 1, doc="seed of the branch search's random starts")
     max_steps: int = param(200, lo=1, hi=1000000, doc="steps before solve_to reports a time-out")
@@ -82,3 +86,5 @@ class ControlConfig:
         1e-2, lo=0.0, lo_open=True, unit="rad/s", doc="mean joint speed below which the arm has stopped"
     )
 
+    def __post_init__(self) -> None:
+        validate(self)  # built in code as from TOML: every field range-checked (ConfigError)

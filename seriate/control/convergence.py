@@ -33,11 +33,16 @@ class Outcome:
     rotation_error: float  # [rad]
     gaze_error: float  # [rad]
     q: np.ndarray  # (nq,) [rad] last configuration
+    # [m] how near the plan's search got the hand to an unreachable target (nan: not searched);
+    # ``remaining`` beside it says how far from that closest point the arm stopped
+    closest: float = float("nan")
 
     def __str__(self) -> str:
         s = f"{self.status.value} after {self.steps} steps"
         if not math.isnan(self.remaining):
             s += f", hand {self.remaining * 1000:.2f} mm from its target"
+            if self.status is Status.UNREACHABLE and not math.isnan(self.closest):
+                s += f" (closest point found {self.closest * 1000:.2f} mm)"
         return s
 
 

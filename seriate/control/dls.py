@@ -25,7 +25,7 @@ from .base import KinematicSolver, StepResult, Targets
 from .config import ControlConfig
 from .limits import step_box
 from .robot_model import RobotModel
-from .tasks import gaze_task, orientation_task, position_task, rotation_angle
+from .tasks import axis_task, gaze_task, orientation_task, position_task, rotation_angle, rotation_problem
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -95,7 +95,8 @@ class DLSSolver(KinematicSolver):
             raise ControlError(f"configuration must be {self._model.nq} finite numbers, got shape {q.shape}")
         if not (dt > 0.0 and np.isfinite(dt)):
             raise ControlError(f"control step dt = {dt!r} s must be a positive number")
-        if self._hand_id is None and (targets.hand_position is not None or targets.hand_rotation is not None):
+        if self._hand_id is None and (targets.hand_position is not None or targets.hand_rotation is not None
+                                      or targets.hand_axis is not None):
             raise ControlError("a hand target was given but this solver has no hand frame")
         if not self._eye_ids and targets.gaze_point is not None:
             raise ControlError("a gaze point was given but this solver has no eye frame")
@@ -106,6 +107,14 @@ class DLSSolver(KinematicSolver):
         ):
             if value is not None and (np.shape(value) != shape or not np.all(np.isfinite(value))):
                 raise ControlError(f"target {name} must be finite with shape {shape}, got {np.shape(value)}")
+        ha = targets.hand_axis
+        if ha is not None:
+            if targets.hand_rotation is not None:
+                raise ControlError("give hand_rotation or hand_axis, not both")
+            if np.shape(ha) != (3,) or not np.all(np.isfinite(ha)) or abs(float(np.linalg.norm(ha)) - 1.0) > 1e-6:
+                raise ControlError(f"target hand_axis must be a unit vector of 3 finite numbers, got {ha!r}")
+        if targets.hand_rotation is not None and (why := rotation_problem(targets.hand_rotation)) is not None:
+            raise ControlError(f"target hand_rotation is not a rotation matrix: {why}")
         return q
 
     def _tasks(self, q: np.ndarray, targets: Targets) -> list[tuple[float, np.ndarray, np.ndarray]]:
@@ -117,6 +126,8 @@ class DLSSolver(KinematicSolver):
                 tasks.append((cfg.position_cost, *position_task(p, J6, targets.hand_position)))
             if targets.hand_rotation is not None:
                 tasks.append((cfg.orientation_cost, *orientation_task(R, J6, targets.hand_rotation)))
+            if targets.hand_axis is not None:  # the palm's axis only, its turn about it free
+                tasks.append((cfg.orientation_cost, *axis_task(R, J6, targets.hand_axis)[:2]))
         if targets.gaze_point is not None:
             for fid in self._eye_ids:
                 tasks.append((cfg.gaze_cost, *_gaze(*kin[fid], targets.gaze_point)))
@@ -127,12 +138,16 @@ class DLSSolver(KinematicSolver):
         m, d = self._model, self._data
         pin.forwardKinematics(m, d, np.asarray(q, dtype=float))
         pe = re = ge = float("nan")
-        if self._hand_id is not None and (targets.hand_position is not None or targets.hand_rotation is not None):
+        ha = targets.hand_axis
+        if self._hand_id is not None and (targets.hand_position is not None or targets.hand_rotation is not None
+                                          or ha is not None):
             M = pin.updateFramePlacement(m, d, self._hand_id)
             if targets.hand_position is not None:
                 pe = float(np.linalg.norm(targets.hand_position - M.translation))
             if targets.hand_rotation is not None:
                 re = rotation_angle(M.rotation, targets.hand_rotation)
+            if ha is not None:
+                re = math.acos(max(-1.0, min(1.0, float(M.rotation[:, 0] @ ha))))
         if targets.gaze_point is not None:
             ge = 0.0
             for fid in self._eye_ids:

@@ -41,6 +41,7 @@ class BranchSearch:
     rotation_tolerance: float  # [rad]
     orientation_cost: float  # [1/rad] per [1/m] of position
     damping: float  # constant LM damping
+    budget: int = 1_000_000  # descent iterations of one search, over all its seeds
 
 
 @dataclass
@@ -53,16 +54,27 @@ class BranchPlan:
     simulations: int  # simulated reaches run (the direct one, then one per candidate tried)
     remaining: float  # [m] hand distance at the end of the chosen simulated reach
     seconds: float  # [s] wall time of the plan
+    # [m] the hand distance of the best configuration the search found (nan: no search). Of an
+    # unreachable target: the search's estimate of the closest reachable point's distance
+    closest: float = float("nan")
+    iterations: int = 0  # descent iterations the search ran
 
 
-def descend(model, data, q_full, iq, fid, hp, hr, q_lim, max_step, p: BranchSearch):
-    """Projected LM descent of the controlled joints ``iq`` of ``q_full``; (q_full, reached)."""
+def descend(model, data, q_full, coords, iv, fid, hp, hr, q_lim, max_step, p: BranchSearch,
+            max_iterations: int | None = None):
+    """Projected LM descent of the controlled joints (``coords``: their coordinates in q,
+    robot_model.JointCoordinates; ``iv``: their indices in v) of ``q_full``.
+
+    Returns (q_full at the end, reached, hand distance [m] at the end, iterations run)."""
     q = q_full.copy()
+    x = coords.get(q)
+    max_iterations = p.iterations if max_iterations is None else max_iterations
     lo, hi = q_lim
     w = np.repeat([1.0, p.orientation_cost], 3) if hr is not None else None
     e2_before = np.inf  # |e|^2 _STALL_ITERATIONS iterations ago
-    for k in range(p.iterations):
-        J = pin.computeFrameJacobian(model, data, q, fid, _LWA)[:, iq]
+    k_done = 0
+    for k in range(max_iterations):
+        J = pin.computeFrameJacobian(model, data, q, fid, _LWA)[:, iv]
         M = data.oMf[fid]
         e_p = hp - M.translation
         if hr is None:
@@ -74,7 +86,7 @@ def descend(model, data, q_full, iq, fid, hp, hr, q_lim, max_step, p: BranchSear
                   and e_r @ e_r <= (0.5 * p.rotation_tolerance) ** 2)
             e, J = np.concatenate([e_p, e_r]) * w, J * w[:, None]
         if ok:
-            return q, True
+            return q, True, float(np.sqrt(e_p @ e_p)), k + 1
         e2 = float(e @ e)
         if k % _STALL_ITERATIONS == 0:
             if e2 > (1.0 - _STALL_PROGRESS) * e2_before:  # stuck (against a limit, or a minimum)
@@ -85,10 +97,12 @@ def descend(model, data, q_full, iq, fid, hp, hr, q_lim, max_step, p: BranchSear
         s = float(np.max(np.abs(dq)))
         if s > max_step:
             dq *= max_step / s
-        qc = np.clip(q[iq] + dq, lo, hi)
-        if np.array_equal(qc, q[iq]):
+        qc = np.clip(x + dq, lo, hi)
+        if np.array_equal(qc, x):
             break
-        q[iq] = qc
+        k_done = k + 1
+        x = qc
+        coords.put(q, x)
     pin.framesForwardKinematics(model, data, q)
     M = data.oMf[fid]
     e_p = hp - M.translation
@@ -96,14 +110,45 @@ def descend(model, data, q_full, iq, fid, hp, hr, q_lim, max_step, p: BranchSear
     if ok and hr is not None:
         e_r = pin.log3(hr @ M.rotation.T)
         ok = e_r @ e_r <= p.rotation_tolerance ** 2
-    return q, bool(ok)
+    return q, bool(ok), float(np.sqrt(e_p @ e_p)), k_done + 1
 
 
-def branch_solutions(model, data, q0, iq, fid, hp, hr, q_lim, v_max, p: BranchSearch) -> list[np.ndarray]:
+def reach_sphere(model, data, q, joint_ids, fid) -> tuple[np.ndarray, float] | None:
+    """(centre [m] (3,), radius [m]) of a sphere the frame ``fid`` cannot leave when only the
+    joints ``joint_ids`` move, or None when one of those on its chain is not revolute.
+
+    Between two revolute joints of a chain (and from the last to the frame) the distance of the
+    origins does not change with the angles, so the frame stays within the sum of those
+    distances of the first moving joint's origin (which does not move). A hand target farther
+    out is unreachable with certainty."""
+    parent = model.frames[fid].parentJoint
+    support = list(model.supports[parent])
+    chain = sorted((j for j in joint_ids if j in support), key=support.index)
+    if not chain:
+        return None
+    for j in chain:
+        name = model.joints[j].shortname()
+        if not name.startswith("JointModelR"):  # prismatic (or other): distances change
+            return None
+    pin.framesForwardKinematics(model, data, q)
+    points = [data.oMi[j].translation.copy() for j in chain] + [data.oMf[fid].translation.copy()]
+    radius = sum(float(np.linalg.norm(b - a)) for a, b in zip(points, points[1:]))
+    return points[0], radius
+
+
+def branch_solutions(model, data, q0, coords, iv, fid, hp, hr, q_lim, v_max, p: BranchSearch,
+                     out_of_reach: bool = False
+                     ) -> tuple[list[np.ndarray], tuple[float, np.ndarray | None], int]:
     """Configurations (n,) [rad] of the controlled joints that put the hand on ``hp`` [m] (and
     ``hr``) within the limits ``q_lim`` (2, n), found by descents from the seeds (module
-    docstring), nearest first in time at the velocity limits ``v_max`` [rad/s] from ``q0`` (nq,)."""
-    qc0 = q0[iq]
+    docstring), nearest first in time at the velocity limits ``v_max`` [rad/s] from ``q0`` (nq,);
+    the descents' end with the smallest hand distance, (distance [m], configuration (n,)), of
+    which the arm could head for when no descent reaches the target; the iterations run.
+
+    The search stops after ``p.budget`` descent iterations over all seeds (deterministic).
+    ``out_of_reach``: the target is known to be unreachable (outside :func:`reach_sphere`), so
+    only the closest point is looked for, from the deterministic seeds and 16 random ones."""
+    qc0 = coords.get(q0)
     # the box the seeds are drawn from: the limits, at most a turn either side of q0
     lo, hi = np.maximum(q_lim[0], qc0 - _TURN), np.minimum(q_lim[1], qc0 + _TURN)
     seeds = [qc0, 0.5 * (lo + hi)]
@@ -112,18 +157,26 @@ def branch_solutions(model, data, q0, iq, fid, hp, hr, q_lim, v_max, p: BranchSe
         s[i] = lo[i] + hi[i] - s[i]  # joint i mirrored about mid-range
         seeds.append(s)
     rng = np.random.default_rng(p.seed)
-    seeds.extend(rng.uniform(lo, hi, size=(p.random_seeds, len(qc0))))
+    seeds.extend(rng.uniform(lo, hi, size=(min(p.random_seeds, 16) if out_of_reach else p.random_seeds, len(qc0))))
     found: list[tuple[float, np.ndarray]] = []
+    closest: tuple[float, np.ndarray | None] = (np.inf, None)
     q = q0.copy()
+    used = 0
     for s in seeds:
-        q[iq] = s
-        sol, ok = descend(model, data, q, iq, fid, hp, hr, q_lim, p.trust_step, p)
+        if used >= p.budget:
+            break
+        coords.put(q, s)
+        sol, ok, dist, k = descend(model, data, q, coords, iv, fid, hp, hr, q_lim, p.trust_step, p,
+                                   min(p.iterations, p.budget - used))
+        used += k
+        if not ok and dist < closest[0]:
+            closest = (dist, coords.get(sol).copy())
         if ok:
-            qs = sol[iq].copy()
-            t = float(np.max(np.abs(qs - qc0) / v_max))  # [s] at the velocity limits
-            if all(np.max(np.abs(qs - other)) > p.distinct for _, other in found):
+            qs = coords.get(sol).copy()
+            t = float(np.max(np.abs(coords.difference(qs, qc0)) / v_max))  # [s] at the velocity limits
+            if all(np.max(np.abs(coords.difference(qs, other))) > p.distinct for _, other in found):
                 found.append((t, qs))
                 if len(found) >= p.enough:
                     break
     found.sort(key=lambda f: f[0])
-    return [qs for _, qs in found]
+    return [qs for _, qs in found], closest, used

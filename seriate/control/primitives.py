@@ -37,6 +37,7 @@ PALM_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 _STALL_WINDOW = 0.25  # [s] over which an unreachable target shows no progress
 _STALL_PROGRESS = 1e-3  # [m] least progress of the solver's error over the window
 _ROTATION_TOLERANCE = 0.1  # [rad] hand rotation counted as shaped
+_PALM_AXIS_DOWN = np.array([0.0, 0.0, -1.0])  # the palm's +X axis, facing down (world)
 
 
 LEVEL = "level"  # rotation target: palm facing down, turning about the vertical left free
@@ -159,13 +160,18 @@ class MotorServo:
 
     # -- one control step ---------------------------------------------------------------------
     def tick(self, side: str | None = None, position: np.ndarray | None = None,
-             rotation: np.ndarray | None = None) -> StepResult:
-        """One control step: hand ``side`` towards ``position``/``rotation`` (world), eyes on gaze."""
+             rotation: np.ndarray | str | None = None) -> StepResult:
+        """One control step: hand ``side`` towards ``position``/``rotation`` (world), eyes on gaze.
+
+        ``rotation`` LEVEL: the palm faces down, its turn about the vertical free (the solver's
+        2-D ``hand_axis`` task: a full rotation target would hold the turn where it is)."""
         g = self.gaze()
+        level_ = isinstance(rotation, str)
         targets = Targets(
             hand_position=None if position is None else self.body.to_base(position),
-            hand_rotation=None if rotation is None else self.body.rotation_to_base(rotation),
+            hand_rotation=None if rotation is None or level_ else self.body.rotation_to_base(rotation),
             gaze_point=None if g is None else self.body.to_base(g),
+            hand_axis=self.body.rotation_to_base(_PALM_AXIS_DOWN[:, None])[:, 0] if level_ else None,
         )
         if side is not None and (position is not None or rotation is not None):
             r = self._step(self.solvers[side], targets)
@@ -222,8 +228,7 @@ def _segment(servo: MotorServo, side: str, goal: np.ndarray, rotation, duration:
     n = max(1, int(math.ceil(duration / servo.dt)))
     for i in range(1, n + 1):
         s = min_jerk(i / n)
-        R = level(servo.palm_reference(side)[1]) if free else _interp_rotation(R0, R1, s)
-        servo.tick(side, p0 + s * (goal - p0), R)
+        servo.tick(side, p0 + s * (goal - p0), LEVEL if free else _interp_rotation(R0, R1, s))
         if stop is not None and stop():
             return R1, True
     return R1, False
@@ -264,7 +269,7 @@ def move_palm(servo: MotorServo, side: str, goal: np.ndarray, rotation: np.ndarr
                 return PrimitiveResult(name, UNREACHABLE, max(e1, dist), servo.scene.time - t0)
         if servo.scene.time >= deadline:
             return PrimitiveResult(name, TIMED_OUT, dist, servo.scene.time - t0)
-        servo.tick(side, goal, level(servo.palm_reference(side)[1]) if free else R1)
+        servo.tick(side, goal, LEVEL if free else R1)
 
 
 def _angle(R: np.ndarray, R_target: np.ndarray) -> float:

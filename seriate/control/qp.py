@@ -36,12 +36,12 @@ from .base import KinematicSolver, StepResult, Targets
 from .box_qp import ActiveSetSolver
 from .config import ControlConfig
 from .convergence import ConvergenceMonitor, Outcome, Status
-from .global_ik import BranchPlan, BranchSearch, branch_solutions
+from .global_ik import BranchPlan, BranchSearch, branch_solutions, reach_sphere
 from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
-from .tasks import gaze_angle, gaze_task, orientation_task, rotation_angle
+from .tasks import axis_task, gaze_angle, gaze_task, orientation_task, rotation_angle, rotation_problem
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
@@ -69,16 +69,20 @@ class QPController(KinematicSolver):
         self.cfg = cfg = config if config is not None else ControlConfig()
         model = robot.model
         self._model, self._data = model, model.createData()
-        names, idx_q, idx_v = robot.joint_indices(controlled_joints)
+        names, idx_q, idx_v, coords = robot.coordinates(controlled_joints)
         self.controlled_joints = names
+        self._coords = coords  # q <-> one coordinate per joint (the angle of a continuous joint)
+        self._joint_ids = [int(model.getJointId(j)) for j in names]
+        self._cont = coords.any
         self.n = n = len(names)
         self._iq = idx_q
         self._iv = idx_v
         # slices instead of index arrays when the joints are consecutive (the usual chain)
         self._sq = _as_slice(self._iq)
         self._sv = _as_slice(self._iv)
-        self.q_min = np.array(model.lowerPositionLimit)[self._iq]  # [rad]
-        self.q_max = np.array(model.upperPositionLimit)[self._iq]  # [rad]
+        # [rad] a continuous joint has no position limit (its q bounds are those of cos and sin)
+        self.q_min = np.where(coords.continuous, -np.inf, np.array(model.lowerPositionLimit)[self._iq])
+        self.q_max = np.where(coords.continuous, np.inf, np.array(model.upperPositionLimit)[self._iq])
         v = np.array(model.velocityLimit)[self._iv]
         v = np.where(np.isfinite(v) & (v > 0.0), v, cfg.max_joint_speed)
         self.v_max = np.minimum(v, cfg.max_joint_speed)  # [rad] / [s]
@@ -134,10 +138,11 @@ class QPController(KinematicSolver):
         self._search = BranchSearch(
             cfg.branch_iterations, cfg.branch_trust_step, cfg.branch_random_seeds, cfg.branch_enough, cfg.branch_seed,
             cfg.branch_distinct, cfg.position_tolerance, cfg.rotation_tolerance,
-            cfg.orientation_cost / cfg.position_cost, cfg.damping,
+            cfg.orientation_cost / cfg.position_cost, cfg.damping, cfg.branch_budget,
         )
         self._scratch = model.createData()  # kinematics of the branch search (no motion)
         self._twin: QPController | None = None  # scratch controller of plan's simulated reaches
+        self.last_plan: BranchPlan | None = None  # the plan of the last solve_to
 
     # -- kinematics ------------------------------------------------------------------------
     def _kinematics(self, q: np.ndarray) -> tuple:
@@ -185,6 +190,10 @@ class QPController(KinematicSolver):
             re = math.sqrt(re2)  # the rotation angle
             E += w2["orientation"] * re2
         self._e_ready = self._cache_key  # _e6 is the hand's error at this q
+        ha = targets.hand_axis
+        if ha is not None:
+            re = _axis_angle(kin[0][1][:, 0], ha)
+            E += w2["orientation"] * re * re
         if gp is not None:
             angles = [gaze_angle(k[0], k[1], gp) for k in kin[self._first_eye:]]
             E += w2["gaze"] * sum(a * a for a in angles)
@@ -201,13 +210,21 @@ class QPController(KinematicSolver):
 
     def _check_targets(self, targets: Targets) -> None:
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
-        if self._hand_id is None and (hp is not None or hr is not None):
+        ha = targets.hand_axis
+        if self._hand_id is None and (hp is not None or hr is not None or ha is not None):
             raise ControlError("a hand target was given but this controller has no hand frame")
         if not self._eye_ids and gp is not None:
             raise ControlError("a gaze point was given but this controller has no eye frame")
         for name, value, shape in (("hand_position", hp, (3,)), ("hand_rotation", hr, (3, 3)), ("gaze_point", gp, (3,))):
             if value is not None and (np.shape(value) != shape or not np.all(np.isfinite(value))):
                 raise ControlError(f"target {name} must be finite numbers of shape {shape}, got {value!r}")
+        if ha is not None:
+            if hr is not None:
+                raise ControlError("give hand_rotation or hand_axis, not both")
+            if np.shape(ha) != (3,) or not np.all(np.isfinite(ha)) or abs(float(np.linalg.norm(ha)) - 1.0) > 1e-6:
+                raise ControlError(f"target hand_axis must be a unit vector of 3 finite numbers, got {ha!r}")
+        if hr is not None and (why := rotation_problem(hr)) is not None:
+            raise ControlError(f"target hand_rotation is not a rotation matrix: {why}, got {np.asarray(hr)!r}")
 
     def _refuse_outside(self, qc: np.ndarray) -> None:
         bad = outside(qc, self.q_min, self.q_max, self.cfg.limit_tolerance)
@@ -228,8 +245,8 @@ class QPController(KinematicSolver):
         q = np.asarray(q, dtype=float)
         if q.shape != self._shape_q or q.tobytes() != self._cache_key:  # else: last step's result
             self._check_q(q)
-        hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
-        key = _targets_key(hp, hr, gp)
+        hp, hr, gp, ha = targets.hand_position, targets.hand_rotation, targets.gaze_point, targets.hand_axis
+        key = _targets_key(hp, hr, gp, ha)
         if key is None or key != self._targets_key:  # new target values (or not arrays)
             self._check_targets(targets)
             self._targets_key = key
@@ -244,7 +261,7 @@ class QPController(KinematicSolver):
             s = self.v_max * dt
             self._step_max[0], self._step_max[1] = -s, s
             self._step_max_max = float(s.max())
-        qc = q[self._sq]
+        qc = q[self._sq] if not self._cont else self._coords.get(q)
         if self._refuse:
             self._refuse_outside(qc)
         box = self._box
@@ -257,7 +274,10 @@ class QPController(KinematicSolver):
             np.subtract(self.q_posture, qc, out=c)  # posture_task(qc, q_posture), scaled
             c *= self._k_posture
         else:  # a planned reach: the posture task pulls towards the chosen branch's solution
-            np.subtract(ref, qc, out=c)
+            if self._cont:
+                c[:] = self._coords.difference(ref, qc)
+            else:
+                np.subtract(ref, qc, out=c)
             c *= -self._w2_ref * gain
         E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
         first = True
@@ -273,6 +293,11 @@ class QPController(KinematicSolver):
         elif hr is not None:
             _, R, J6 = kin[0]
             E0 += _add_task(H, c, first, w2["orientation"], gain, *orientation_task(R, J6, hr))
+            first = False
+        if ha is not None:  # the palm's axis only, its turn about it free
+            _, R, J6 = kin[0]
+            e, J, _ = axis_task(R, J6, ha)
+            E0 += _add_task(H, c, first, w2["orientation"], gain, e, J)
             first = False
         if gp is not None:
             for k in kin[self._first_eye:]:
@@ -303,11 +328,17 @@ class QPController(KinematicSolver):
                 )
             status = self.backend.status
         q_next = q.copy()
-        q_next[self._sq] += dq
+        if self._cont:  # as pin.integrate: the angle advances, (cos, sin) written back
+            self._coords.put(q_next, qc + dq)
+        else:
+            q_next[self._sq] += dq
         pe, re, ge = self._errors(q_next, targets)
         E1 = self._E_after
         if ref is not None:  # the overshoot test sees the posture reference's share too
-            d0, d1 = ref - qc, ref - q_next[self._sq]
+            if self._cont:
+                d0, d1 = self._coords.difference(ref, qc), self._coords.difference(ref, qc + dq)
+            else:
+                d0, d1 = ref - qc, ref - q_next[self._sq]
             E0 += self._w2_ref * float(d0 @ d0)
             E1 += self._w2_ref * float(d1 @ d1)
         # adaptive LM: a step that raised the error overshot (near a singularity or a local
@@ -377,19 +408,22 @@ class QPController(KinematicSolver):
         self._ref = self._ref_key = None
         self._targets_key = None  # the real steps start as the simulated ones (plain LM damping)
         hp, hr = targets.hand_position, targets.hand_rotation
-        key = _targets_key(hp, hr, targets.gaze_point)
+        key = _targets_key(hp, hr, targets.gaze_point, targets.hand_axis)
         cfg = self.cfg
-        if (hp is None or targets.gaze_point is not None or key is None
-                or len(outside(q[self._iq], self.q_min, self.q_max, cfg.limit_tolerance))):
+        if (hp is None or targets.gaze_point is not None or targets.hand_axis is not None or key is None
+                or len(outside(self._coords.get(q), self.q_min, self.q_max, cfg.limit_tolerance))):
             return None
         dt = cfg.dt if dt is None else dt
         steps = cfg.max_steps if max_steps is None else max_steps
         direct = self._simulate(q, targets, key, None, dt, steps)
         if direct.status is Status.DONE:
             return BranchPlan(None, True, 0, 1, direct.remaining, time.perf_counter() - t_start)
-        candidates = branch_solutions(
-            self._model, self._scratch, q, self._iq, self._hand_id, np.asarray(hp, float),
-            None if hr is None else np.asarray(hr, float), self._q_lim, self.v_max, self._search,
+        # a target outside the sphere the hand cannot leave needs no search for a solution
+        sphere = reach_sphere(self._model, self._scratch, q, self._joint_ids, self._hand_id)
+        out_of_reach = sphere is not None and float(np.linalg.norm(np.asarray(hp) - sphere[0])) > sphere[1]
+        candidates, (closest, q_closest), iterations = branch_solutions(
+            self._model, self._scratch, q, self._coords, self._iv, self._hand_id, np.asarray(hp, float),
+            None if hr is None else np.asarray(hr, float), self._q_lim, self.v_max, self._search, out_of_reach,
         )
         best, best_remaining, sims = None, direct.remaining, 1
         for q_ref in candidates[: cfg.branch_candidates]:
@@ -399,9 +433,18 @@ class QPController(KinematicSolver):
                 best, best_remaining = q_ref, out.remaining
             if out.status is Status.DONE:
                 break
+        # no configuration reaches it: head for the closest point the search found, if the
+        # plain reach stops farther from the target than that point by more than the tolerance
+        if not candidates and q_closest is not None and direct.remaining > closest + cfg.position_tolerance:
+            out = self._simulate(q, targets, key, q_closest, dt, steps)
+            sims += 1
+            if out.remaining < best_remaining - cfg.position_tolerance:
+                best, best_remaining = q_closest, out.remaining
         if best is not None:
             self._ref, self._ref_key = best, key
-        return BranchPlan(best, False, len(candidates), sims, best_remaining, time.perf_counter() - t_start)
+        found = min(closest, best_remaining) if not candidates else 0.0
+        return BranchPlan(best, False, len(candidates), sims, best_remaining, time.perf_counter() - t_start,
+                          found, iterations)
 
     def _simulate(self, q, targets, key, q_ref, dt, steps) -> Outcome:
         """A reach on the scratch twin (same robot, tasks and config), with posture reference q_ref."""
@@ -436,9 +479,12 @@ class QPController(KinematicSolver):
         dt = self.cfg.dt if dt is None else dt
         mon = monitor if monitor is not None else ConvergenceMonitor.from_config(self.cfg, max_steps)
         q = np.asarray(q0, dtype=float)
-        if self.cfg.global_ik:
-            self.plan(q, targets)
-        return _step_until(self, q, targets, dt, mon)
+        # the plan simulates the reach with the same steps and the same budget of steps
+        self.last_plan = self.plan(q, targets, dt, mon.max_steps) if self.cfg.global_ik else None
+        out = _step_until(self, q, targets, dt, mon)
+        if self.last_plan is not None and out.status is not Status.DONE:
+            out.closest = self.last_plan.closest
+        return out
 
 
 def _step_until(solver: "QPController", q: np.ndarray, targets: Targets, dt: float,
@@ -452,13 +498,20 @@ def _step_until(solver: "QPController", q: np.ndarray, targets: Targets, dt: flo
             return out
 
 
-def _targets_key(hp, hr, gp) -> tuple | None:
+def _axis_angle(a: np.ndarray, d: np.ndarray) -> float:
+    """Angle [rad] between the unit vectors a and d."""
+    s0, s1, s2 = a[1] * d[2] - a[2] * d[1], a[2] * d[0] - a[0] * d[2], a[0] * d[1] - a[1] * d[0]
+    return math.atan2(math.sqrt(s0 * s0 + s1 * s1 + s2 * s2), float(a @ d))
+
+
+def _targets_key(hp, hr, gp, ha=None) -> tuple | None:
     """Shapes and bytes of the target arrays (None when one is not a numpy array)."""
     try:
         return (
             None if hp is None else (hp.shape, hp.tobytes()),
             None if hr is None else (hr.shape, hr.tobytes()),
             None if gp is None else (gp.shape, gp.tobytes()),
+            None if ha is None else (ha.shape, ha.tobytes()),
         )
     except AttributeError:
         return None

@@ -41,6 +41,26 @@ REFERENCE_ARMS: dict[str, ReferenceArm] = {
         "talos_data/robots/talos_reduced.urdf", "gripper_left_base_link",
         ("torso_1_joint", "torso_2_joint") + tuple(f"arm_left_{i}_joint" for i in range(1, 8)), True,
     ),
+    # arms the tests never tuned on (issue 12): a user's robot, checked by tests/test_control_robots.py
+    # and benchmarks/unseen_robots.py
+    "ur5": ReferenceArm(
+        "ur_description/urdf/ur5_robot.urdf", "tool0",
+        ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+         "wrist_3_joint"), True,
+    ),
+    "talos_right_arm": ReferenceArm(
+        "talos_data/robots/talos_reduced.urdf", "gripper_right_base_link",
+        tuple(f"arm_right_{i}_joint" for i in range(1, 8)), True,
+    ),
+    "baxter_left_arm": ReferenceArm(
+        "baxter_description/urdf/baxter.urdf", "left_gripper",
+        ("left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"), True,
+    ),
+    # three continuous joints (Pinocchio's (cos, sin) coordinates: nq 9, nv 6 for the arm)
+    "kinova": ReferenceArm(
+        "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
+        tuple(f"j2s6s200_joint_{i}" for i in range(1, 7)), True,
+    ),
 }
 
 

@@ -33,6 +33,21 @@ def pose_task(
     return np.concatenate((p_target - p, pin.log3(R_target @ R.T))), J6
 
 
+ROTATION_TOLERANCE = 1e-6  # largest |R^T R - I| entry and |det R - 1| of a rotation matrix
+
+
+def rotation_problem(R: np.ndarray) -> str | None:
+    """Why the (3, 3) matrix ``R`` is not a rotation matrix (orthonormal, det +1), or None."""
+    R = np.asarray(R, dtype=float)
+    dev = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    if dev > ROTATION_TOLERANCE:
+        return f"not orthonormal (|R^T R - I| up to {dev:.3g})"
+    det = float(np.linalg.det(R))
+    if abs(det - 1.0) > ROTATION_TOLERANCE:
+        return f"a reflection (det = {det:.3g})"
+    return None
+
+
 def rotation_angle(R: np.ndarray, R_target: np.ndarray) -> float:
     """Angle [rad] of the rotation between ``R`` and ``R_target``."""
     c = 0.5 * (float(np.vdot(R_target, R)) - 1.0)  # trace(R_target R^T) = sum of R_target * R
@@ -71,6 +86,26 @@ def gaze_task(
     J_rel = J6[3:] + (d_hat @ J6[:3]) / L
     J = J_rel - np.outer(a, a @ J_rel)
     return e, J, angle
+
+
+def axis_task(R: np.ndarray, J6: np.ndarray, d: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray, float]:
+    """Turn the frame's axis (column ``axis`` of ``R``) onto the unit direction ``d``, the turn
+    about the axis left free: rotation vector [rad] (3,), Jacobian (3, n) of the axis' rotation
+    projected orthogonally to the axis, and the angle [rad] between axis and d."""
+    a = R[:, axis]
+    s = _cross(a, d)
+    sin_t = math.sqrt(float(s @ s))
+    cos_t = float(a @ d)
+    angle = math.atan2(sin_t, cos_t)
+    if sin_t > 1e-12:
+        e = s * (angle / sin_t)
+    elif cos_t < 0.0:  # pointing the opposite way: turn about any axis orthogonal to a
+        k = _cross(a, np.eye(3)[np.argmin(np.abs(a))])
+        e = k * (angle / math.sqrt(float(k @ k)))
+    else:
+        e = np.zeros(3)
+    Jw = J6[3:]
+    return e, Jw - np.outer(a, a @ Jw), angle
 
 
 def gaze_angle(o: np.ndarray, R: np.ndarray, g: np.ndarray, axis: int = 0) -> float:

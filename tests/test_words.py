@@ -177,7 +177,7 @@ def test_yu_smith_writes_every_test_trial_and_ends_with_its_json(tmp_path, capsy
     assert set(result) == {"conditions", "alternatives", "subjects"}
     assert result["alternatives"] == 4 and result["subjects"] == 2
     acc = result["conditions"]["4x4"]
-    assert 0.0 <= acc["ci95"][0] <= acc["accuracy"] <= acc["ci95"][1] <= 1.5
+    assert 0.0 <= acc["ci95"][0] <= acc["accuracy"] <= acc["ci95"][1] <= 1.0
     assert any(line.startswith("4x4") and "0.53" in line for line in lines)  # beside the human value
     rows = (out / "trials.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 2 * 18 and rows[0].startswith("condition,subject")

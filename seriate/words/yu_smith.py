@@ -133,7 +133,8 @@ class ConditionResult:
         acc = self.subject_accuracy()
         mean = float(acc.mean())
         half = float(t_quantile(len(acc)) * acc.std(ddof=1) / np.sqrt(len(acc))) if len(acc) > 1 else float("nan")
-        return {"accuracy": round(mean, 4), "ci95": [round(mean - half, 4), round(mean + half, 4)]}
+        lo, hi = max(mean - half, 0.0), min(mean + half, 1.0)  # a proportion's interval stays in [0, 1]
+        return {"accuracy": round(mean, 4), "ci95": [round(lo, 4), round(hi, 4)]}
 
 
 def t_quantile(n: int) -> float:

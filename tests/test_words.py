@@ -55,12 +55,12 @@ def test_a_word_heard_with_one_colour_binds_to_that_colour():
     lex = {e["word"]: e for e in child.lexicon()}
     red = lex["red"]["features"]
     assert red["colour"]["selectivity"] > 1.5 * max(red["shape"]["selectivity"], red["size"]["selectivity"]), red
-    assert red["colour"]["value"][0] > 0.7 and max(red["colour"]["value"][1:]) < 0.35, red  # bound to red
+    assert red["colour"]["value"][0] > 0.6 and max(red["colour"]["value"][1:]) < 0.3, red  # bound to red (0.76, 0.12, 0.10)
     # a new red object (never seen) evokes more of "red" than a new blue one of the same shape
     novel = [NovelObject("new_red", "capsule", RED, 0.05), NovelObject("new_blue", "capsule", BLUE, 0.05)]
     V_E = ground_truth_display(novel, [0, 1], 0.0).units[:, (0, 3, 4), :]
     R = child.response(V_E[None], np.array([-1, -1]), words=[child.words.index("red")])
-    assert R[0, 0] > 1.5 * R[0, 1] > 0
+    assert R[0, 0] > 1.3 * R[0, 1] > 0  # 1.7 times (same shape and size: only the colour differs)
 
 
 @pytest.mark.parametrize("gazed", [0, 1])

@@ -150,7 +150,7 @@ def test_dry_run_counts_and_estimates(tmp_path, capsys):
     assert main(["sweep", sweep, "--dry-run"]) == 0
     out = capsys.readouterr().out
     assert "6 parameter points x 10 seeds = 60 episodes" in out
-    assert "60 to run in 30 demonstrations" in out  # a seed's two models share one
+    assert "60 to run in 10 demonstrations" in out  # a seed's six child variants share one
     assert "estimated CPU time" in out
     assert main(["sweep", "--param", "model.assemblies.tau=0.95,0.99", "--models", "forward,mcs",
                  "--cups", "3,5", "--seeds", "0-9", "--dry-run"]) == 0
@@ -164,8 +164,13 @@ def test_seeds_and_keys():
     a = _plan([("retrieval_model", ["forward", "mcs"]), ("rescramble", [False, True]),
                ("imitation.max_acts", [6, 12]), ("model.assemblies.tau", [0.95, 0.99])], seeds="0-1")
     assert len(a.episodes) == 32 and len({e.key for e in a.episodes}) == 32
-    # the demonstration and learning differ only with model.* and the seed: 2 x 2 groups of 8
-    assert sorted(len(g) for g in groups(a.episodes)) == [8, 8, 8, 8]
+    # the child's settings cannot change the demonstration: one group per seed, those that
+    # learn alike (model.assemblies.tau) side by side
+    g = groups(a.episodes)
+    assert [len(x) for x in g] == [16, 16] and [{e.seed for e in x} for x in g] == [{0}, {1}]
+    assert [e.config.model.assemblies.tau for e in g[0]] == [0.95] * 8 + [0.99] * 8
+    w = _plan([("world.cup_friction", [0.5, 0.6]), ("camera.fps", [30.0, 20.0])], seeds="0")
+    assert len(groups(w.episodes)) == 4  # the world and the camera shape what the child sees
     b = _plan([("retrieval_model", ["forward", "mcs"]), ("rescramble", [False, True]),
                ("imitation.max_acts", [6, 12]), ("model.assemblies.tau", [0.95, 0.99])], seeds="0-1")
     assert [e.key for e in a.episodes] == [e.key for e in b.episodes]  # a key is reproducible
@@ -190,6 +195,29 @@ def test_embedded_cluster_listens_on_localhost_only():
                          if c.status == psutil.CONN_LISTEN]
             assert len(listening) >= 3  # scheduler, dashboard, worker
             assert all(a.ip == "127.0.0.1" for a in listening), listening
+    finally:
+        cluster.close()
+
+
+def test_existing_scheduler_and_its_workers_code(tmp_path):
+    """--scheduler tcp://...: the episodes run on that cluster, which stays up; a worker whose
+    seriate code is not the driver's records error rows, not results."""
+    from distributed import Client
+
+    from seriate.sweep.version import code_version
+
+    cluster = local_cluster(1)
+    try:
+        where = Where(scheduler=cluster.scheduler_address)
+        other = run_sweep(_plan([("cups", [3])], seeds="0-1"), tmp_path / "a", where, nest_episode,
+                          stream=io.StringIO())
+        assert [r["outcome"] for r in other] == ["exception"] * 2
+        assert "is not the driver's" in other[0]["error"]
+        same = build_plan([("cups", [3])], "0-1", code=code_version())
+        rows = run_sweep(same, tmp_path / "b", where, nest_episode, stream=io.StringIO())
+        assert [r["outcome"] for r in rows] == ["ok"] * 2
+        with Client(cluster.scheduler_address) as c:  # still up
+            assert len(c.scheduler_info()["workers"]) == 1
     finally:
         cluster.close()
 
@@ -326,6 +354,29 @@ def test_real_episodes_same_results_with_one_and_two_workers(tmp_path, capsys):
     assert main(["sweep", "--report", str(tmp_path / "one")]) == 0
     assert capsys.readouterr().out.splitlines()[:3] == out1.splitlines()[:3]
     assert (tmp_path / "one" / R.POINTS_FILE).exists()
+
+
+def test_learning_again_from_a_shared_demonstration_is_learning_live(tmp_path):
+    """What tasks.real_episode does for a child variant with other model settings: learn from the
+    frames recorded while another variant watched. It must learn what it would have learned
+    watching the demonstration live (2-cup ground truth, seed 3, model.assemblies.tau 0.99 / 0.9)."""
+    import numpy as np
+
+    from seriate.config import load_config
+    from seriate.episode import Timings, demonstrate, sections
+    from seriate.imitation.learning import learn_from_stream
+
+    base = {"world.n_cups": 2, "camera.source": "ground_truth"}
+    a = load_config(None, {**base, "model.assemblies.tau": 0.99})
+    b = load_config(None, {**base, "model.assemblies.tau": 0.9})
+    frames = str(tmp_path / "frames.npz")
+    demonstrate(a, 3, Timings(), record_stream=frames)
+    again = learn_from_stream(frames, b.model, sections(b)[0])
+    live = demonstrate(b, 3, Timings()).learned
+    assert again.frames == live.frames > 100
+    assert again.structure.summary() == live.structure.summary()
+    assert [g.describe() for g in again.goals] == [g.describe() for g in live.goals]
+    assert np.array_equal(np.asarray(again.structure.weights), np.asarray(live.structure.weights))
 
 
 def test_report_figures_along_axes(tmp_path, capsys):

@@ -20,10 +20,11 @@ every axis is checked against the field's range, and every parameter point's who
 configuration is validated, before any episode runs: a bad one raises ConfigError naming it.
 
 Each episode gets a key: a hash of everything that shapes it (the configuration, the seed, the
-retrieval model, rescramble and the code version). Episodes whose demonstration and learning
-cannot differ (the same world, caretaker, camera and model settings and seed, only the
-retrieval model, rescramble or the child's imitation settings differ) share a ``demo_key`` and
-run as one task, so that the demonstration is computed once.
+retrieval model, rescramble and the code version). Episodes whose demonstration cannot differ
+(the same world, caretaker, controller and camera settings and seed; the child's model,
+retrieval and imitation settings, the retrieval model and rescramble may differ) share a
+``demo_key`` and run as one task, so that the demonstration is computed once
+(``tasks.real_episode``).
 """
 
 from __future__ import annotations
@@ -45,8 +46,9 @@ SEED_MAX = 2**31 - 1
 # episode settings that are not configuration fields, and configuration fields they stand for
 ALIASES = {"cups": "world.n_cups", "source": "camera.source", "retrieval.model": "retrieval_model"}
 SETTINGS = ("retrieval_model", "rescramble")  # shape an episode, passed to run_episode
-# configuration sections that shape the demonstration and what the child learns from it
-DEMO_SECTIONS = ("world", "demo", "control", "camera", "model", "retrieval")
+# configuration sections that shape the demonstration and the frames the child sees of it (what
+# it learns from them depends on "model" and "retrieval" too: tasks.real_episode learns again)
+DEMO_SECTIONS = ("world", "demo", "control", "camera")
 # sections that do not shape an episode at all
 IDLE_SECTIONS = ("robota",)
 TOP_KEYS = {"seeds", "combine", "config", "base", "axes", "stage", "cups", "source", "retrieval_model",
@@ -63,7 +65,7 @@ class Episode:
     rescramble: bool
     config: Any  # seriate.config.Config with world.seed = seed
     key: str  # hash of everything that shapes the episode
-    demo_key: str  # hash of everything that shapes its demonstration and learning
+    demo_key: str  # hash of everything that shapes its demonstration and the frames the child sees
 
     @property
     def label(self) -> str:
@@ -254,7 +256,6 @@ def episode_keys(cfg, seed: int, model: str, rescramble: bool, code: str,
     more = {"extra": dict(extra)} if extra else {}
     key = _digest({"config": d, "seed": seed, "model": model, "rescramble": bool(rescramble), "code": code, **more})
     demo = {s: d[s] for s in DEMO_SECTIONS}
-    demo["retrieval"] = {k: v for k, v in demo["retrieval"].items() if k != "model"}
     return key, _digest({"demo": demo, "seed": seed, "code": code, **more})
 
 
@@ -363,11 +364,19 @@ def _task_data(e: Episode) -> dict:
 
 
 def groups(episodes: list[Episode]) -> list[list[Episode]]:
-    """Episodes that share a demonstration, in the order of their first episode."""
+    """Episodes that share a demonstration, in the order of their first episode; within a group,
+    those that learn alike side by side (each change of learning settings learns again)."""
+    from .tasks import learning_key
+
     out: dict[str, list[Episode]] = {}
     for e in episodes:
         out.setdefault(e.demo_key, []).append(e)
-    return list(out.values())
+    result = []
+    for g in out.values():
+        keys = [learning_key(e.config) for e in g]
+        first = {k: i for i, k in reversed(list(enumerate(keys)))}
+        result.append([e for _, e in sorted(zip(keys, g), key=lambda ke: first[ke[0]])])
+    return result
 
 
 # a rough cost of one episode [s of CPU] by cups: the demonstration (once per group) and the

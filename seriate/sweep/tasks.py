@@ -26,18 +26,57 @@ from typing import Callable
 EpisodeFn = Callable[..., dict]
 
 
+def learning_key(cfg) -> str:
+    """What shapes what the child learns from a given demonstration: the model's and the
+    retrieval's settings (less the retrieval model, which acts only in imitation)."""
+    d = cfg.to_dict()
+    return json.dumps({"model": d["model"], "retrieval": {k: v for k, v in d["retrieval"].items() if k != "model"}},
+                      sort_keys=True)
+
+
 def real_episode(cfg, model: str, seed: int, rescramble: bool, cache: dict) -> dict:
-    """One whole episode (demonstration, watching, imitation), its result row."""
+    """One whole episode (demonstration, watching, imitation), its result row.
+
+    The episodes of a group share the demonstration (the same world, caretaker, camera and
+    seed: ``spec.episode_keys``), which the child's settings cannot change; ``cache`` keeps it
+    for ``run_episode``. The first episode records the FeatureFrames the child saw; an episode
+    with other model or retrieval settings learns again from those frames (the same frames in
+    the same order: what it learns is what it would learn watching live), so the physics of the
+    demonstration runs once per group."""
     from ..quiet import quiet_import_pybullet
 
     quiet_import_pybullet()
-    from ..episode import run_episode
+    from ..episode import Watched, run_episode, sections
+    from ..imitation.learning import learn_from_stream
 
-    res = run_episode(cfg, model, seed, rescramble=rescramble, cache=cache)
+    lk = learning_key(cfg)
+    record = None
+    if cache.get("learned_seed") == seed and cache.get("learning") != lk and cache.get("frames"):
+        w = cache["watched"]
+        learned = learn_from_stream(cache["frames"], cfg.model, sections(cfg)[0])
+        cache["watched"] = Watched(learned, w.demo, w.xy, w.initial, None, w.frames)
+        cache["learning"] = lk
+    elif cache.get("learned_seed") != seed:
+        import tempfile
+
+        _drop_frames(cache)
+        fd, record = tempfile.mkstemp(prefix="seriate-frames-", suffix=".npz")
+        os.close(fd)
+        cache["frames"], cache["learning"] = record, lk
+    res = run_episode(cfg, model, seed, rescramble=rescramble, cache=cache, record_stream=record)
     row = res.row()
     row["demo_ok"] = res.demo_ok
     row["demonstration_time"] = round(res.timings.demonstration, 3)
     return row
+
+
+def _drop_frames(cache: dict) -> None:
+    path = cache.pop("frames", None)
+    if path:
+        try:
+            os.remove(path)
+        except OSError:
+            pass
 
 
 def result_path(results: str | Path, key: str) -> Path:
@@ -101,6 +140,7 @@ def run_group(episodes: list[dict], results: str, code: str, episode_fn: Episode
                 where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
                 data.update(outcome="exception", row={},
                             error=f"{type(exc).__name__}: {exc}"[:300] + where)
+                _drop_frames(cache)
                 cache.clear()
             data["wall_time"] = round(time.perf_counter() - t0, 3)
         try:
@@ -108,4 +148,5 @@ def run_group(episodes: list[dict], results: str, code: str, episode_fn: Episode
         except OSError:
             pass  # a results folder the worker cannot reach: the driver writes the returned data
         out.append(data)
+    _drop_frames(cache)
     return out

@@ -18,6 +18,16 @@ def recorded():
     return tape, res
 
 
+def test_recording_does_not_change_the_episode(recorded):
+    import json
+
+    from seriate.episode import child_record
+
+    _, res = recorded
+    plain = run_episode(load_config(None, {"world.n_cups": 2}), "mcs", seed=0, keep_log=True)
+    assert json.dumps(child_record(plain), sort_keys=True) == json.dumps(child_record(res), sort_keys=True)
+
+
 def test_the_episode_fills_the_tape(recorded):
     tape, res = recorded
     watch, imit = tape.phases["watching"], tape.phases["imitating"]

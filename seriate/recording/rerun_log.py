@@ -75,7 +75,7 @@ def write_recording(path: str | Path, tape: Tape, res=None, watched=None) -> Pat
     rec = rr.RecordingStream("seriate", recording_id=uuid.uuid4())
     rec.set_log_time_enabled(False)  # one timeline: simulated time
     rec.set_log_tick_enabled(False)
-    rec.save(path)
+    rec.save(path, default_blueprint=_blueprint())
     try:
         offset = _offset(tape, watched)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -95,6 +95,25 @@ def write_recording(path: str | Path, tape: Tape, res=None, watched=None) -> Pat
         rec.disconnect()
     tape.write_time = time.perf_counter() - t_wall
     return path
+
+
+def _blueprint():
+    """The viewer's layout: the scene and the logs; the child's eye and its attention; retrieval
+    and the learned structure."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Vertical(rrb.Spatial3DView(origin="world", name="scene"),
+                     rrb.TextLogView(origin="log", name="caretaker's moves, child's actions"), row_shares=[3, 1]),
+        rrb.Vertical(rrb.Spatial2DView(origin="eye/image", name="child's eye (attended outlined)"),
+                     rrb.TimeSeriesView(origin="attention/saliency", name="saliency V_SA (eq. 9)"),
+                     rrb.TimeSeriesView(origin="attention/inhibition", name="inhibition V_I (eq. 7)")),
+        rrb.Vertical(rrb.TimeSeriesView(origin="retrieval", name="goal node activity (eq. 16)"),
+                     rrb.TextLogView(origin="retrieval/commands", name="commands (Figure 5)"),
+                     rrb.GraphView(origin="structure/graph", name="learned structure (Figure 4)"),
+                     rrb.TextDocumentView(origin="structure/summary", name="what the child learned"),
+                     row_shares=[2, 1, 2, 1]),
+        column_shares=[3, 2, 2]), collapse_panels=False)
 
 
 def _watch_end(tape: Tape, watched) -> float:

@@ -208,3 +208,52 @@ def test_a_saved_child_learns_on_over_two_episodes(tmp_path, capsys):
     assert main(["words", "learn", "--stream", str(stream), "--utterances", str(bad), "--child", str(child)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "utterance file" in err[0]
+
+
+def test_folding_the_feature_sums_lazily_is_exact():
+    """The learner folds each object's co-activity into the feature-value sums only when the
+    object's units change; folding at every tick gives the same sums."""
+    cfg = WordsConfig()
+    objects = novel_objects(4, np.random.default_rng(9))
+    frames = [ground_truth_display(objects, shown, 0.0) for shown in ([0, 1], [2, 3], [1, 2])]
+    ids = tuple(o.name for o in objects)
+    lazy, eager = (WordLearner(cfg, ids, 1, ("a", "b")) for _ in range(2))
+    rng = np.random.default_rng(1)
+    t = 0.0
+    for k in range(300):
+        fr = frames[k // 100]
+        focus = np.zeros((1, 4))
+        focus[0, rng.choice(np.flatnonzero(fr.visible))] = 1.0
+        V_E = fr.units[None][:, :, (0, 3, 4), :]
+        for L in (lazy, eager):
+            if k % 40 == 0:
+                L.hear(np.array([k // 40 % 2]), t)
+            L.step(t, 1 / 30, 0.99, focus, np.full((1, 4), 0.9), V_E)
+        eager.fold()
+        t += 1 / 30
+    assert eager._C.sum() == 0.0 and lazy._C.sum() > 0.0
+    for name in ("m", "B", "m0", "B0"):
+        np.testing.assert_allclose(getattr(lazy, name), getattr(eager, name), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(lazy.selectivity(), eager.selectivity(), atol=1e-12)
+
+
+def test_one_child_learns_as_a_child_of_a_cohort():
+    cfg = WordsConfig()
+    objects = novel_objects(4, np.random.default_rng(10))
+    ids = tuple(o.name for o in objects)
+    one, two = WordLearner(cfg, ids, 1, ("a", "b")), WordLearner(cfg, ids, 2, ("a", "b"))
+    rng = np.random.default_rng(2)
+    t = 0.0
+    for k in range(200):
+        fr = ground_truth_display(objects, [[0, 1], [2, 3]][k // 100], t)
+        focus = np.zeros((1, 4))
+        focus[0, rng.choice(np.flatnonzero(fr.visible))] = 1.0
+        V_E, V_OR = fr.units[None][:, :, (0, 3, 4), :], rng.uniform(0.8, 0.95, (1, 4))
+        if k % 30 == 0:
+            one.hear(np.array([k % 2]), t)
+            two.hear(np.array([k % 2, k % 2]), t)
+        one.step(t, 1 / 30, 0.99, focus, V_OR, V_E)
+        two.step(t, 1 / 30, 0.99, np.repeat(focus, 2, 0), np.repeat(V_OR, 2, 0), np.repeat(V_E, 2, 0))
+        t += 1 / 30
+    for name in ("A", "m", "B", "m0", "B0"):
+        np.testing.assert_allclose(getattr(one, name)[0], getattr(two, name)[1], rtol=1e-12, atol=1e-15)

@@ -72,10 +72,15 @@ class WordLearner:
         self.object_ids: list[str] = []
         self.words: list[str] = []
         self.A = np.zeros((S, 0, 0))  # word -> OR unit associations
-        self.m = np.zeros((S, 0))  # cumulated co-activity of each word with the focus [s]
-        self.B = np.zeros((S, 0, _NU))  # co-activity of each word with each feature-value unit [s]
-        self.m0 = np.zeros(S)  # [s] time the child attended anything
-        self.B0 = np.zeros((S, _NU))  # time each feature-value unit was attended [s]
+        self._m = np.zeros((S, 0))  # cumulated co-activity of each word with the focus [s]
+        self._B = np.zeros((S, 0, _NU))  # co-activity of each word with each feature-value unit [s]
+        self._m0 = np.zeros(S)  # [s] time the child attended anything
+        self._B0 = np.zeros((S, _NU))  # time each feature-value unit was attended [s]
+        # co-activity per object unit not yet folded into B (exact while an object's units stay
+        # the same: the feature-value units are computed once per object and display, not per tick)
+        self._C = np.zeros((S, 0, 0))  # [s] word x object
+        self._C0 = np.zeros((S, 0))  # [s] object
+        self._U = np.zeros((S, 0, _NF * 3))  # the external units they were accumulated with
         self.V = np.zeros((S, 0))  # word units
         self.heard_until = np.zeros((S, 0))  # [s]
         self.add_objects(object_ids)
@@ -90,8 +95,9 @@ class WordLearner:
             S, n = self.S, len(self.object_ids)
             self.words += new
             self.A = np.concatenate([self.A, np.zeros((S, k, n))], axis=1)
-            self.B = np.concatenate([self.B, np.zeros((S, k, _NU))], axis=1)
-            self.m = np.concatenate([self.m, np.zeros((S, k))], axis=1)
+            self._B = np.concatenate([self._B, np.zeros((S, k, _NU))], axis=1)
+            self._m = np.concatenate([self._m, np.zeros((S, k))], axis=1)
+            self._C = np.concatenate([self._C, np.zeros((S, k, n))], axis=1)
             self.V = np.concatenate([self.V, np.zeros((S, k))], axis=1)
             self.heard_until = np.concatenate([self.heard_until, np.full((S, k), -np.inf)], axis=1)
         return [self.words.index(w) for w in words]
@@ -101,7 +107,11 @@ class WordLearner:
         new = [o for o in dict.fromkeys(object_ids) if o not in self.object_ids]
         if new:
             self.object_ids += new
-            self.A = np.concatenate([self.A, np.zeros((self.S, len(self.words), len(new)))], axis=2)
+            S, k = self.S, len(new)
+            self.A = np.concatenate([self.A, np.zeros((S, len(self.words), k))], axis=2)
+            self._C = np.concatenate([self._C, np.zeros((S, len(self.words), k))], axis=2)
+            self._C0 = np.concatenate([self._C0, np.zeros((S, k))], axis=1)
+            self._U = np.concatenate([self._U, np.full((S, k, _NF * 3), np.nan)], axis=1)
         return np.array([self.object_ids.index(o) for o in object_ids], int)
 
     # --- hearing and learning ---------------------------------------------------------------
@@ -122,6 +132,9 @@ class WordLearner:
         self.V = F_mem(h + tau * self.V)  # eq. 14's form
         if not learn or not self.words:
             return
+        if self.S == 1:  # one child: the same rule on views (a few small operations per tick)
+            self._step_one(dt, V_SA_O[0], V_OR[0], V_E[0], columns)
+            return
         has = V_SA_O.max(axis=1) > 0
         if not has.any():
             return
@@ -132,19 +145,82 @@ class WordLearner:
         A_f = self.A[s, :, col]  # (s, W)
         err = V_OR[s, f] - np.einsum("sw,sw->s", V, A_f)  # what the active words do not yet explain
         self.A[s, :, col] = A_f + self.cfg.eta * dt * V * err[:, None]
-        a = value_units(V_E[s, f])  # (s, 45) the attended object's feature-value units
-        r = V * dt  # (s, W) co-activity this tick [s]
-        self.m[s] += r
-        self.B[s] += r[:, :, None] * a[:, None, :]
-        self.m0[s] += dt
-        self.B0[s] += dt * a
+        x = V_E[s, f].reshape(len(s), _NF * 3)  # the attended object's colour, size, shape units
+        stale = ~np.all(self._U[s, col] == x, axis=1)  # its units changed: fold what it gathered
+        if stale.any():
+            self._fold(s[stale], col[stale])
+            self._U[s[stale], col[stale]] = x[stale]
+        self._C[s, :, col] += V * dt  # co-activity this tick [s]
+        self._C0[s, col] += dt
+
+    def _step_one(self, dt: float, V_SA_O: np.ndarray, V_OR: np.ndarray, V_E: np.ndarray, columns) -> None:
+        f = int(np.argmax(V_SA_O))  # the focus (eq. 6)
+        if not V_SA_O[f] > 0:
+            return
+        c = f if columns is None else int(columns[f])
+        V = self.V[0]
+        A = self.A[0, :, c]  # a view: updated in place
+        A += (self.cfg.eta * dt * (V_OR[f] - V @ A)) * V
+        x = V_E[f].reshape(-1)
+        if not (self._U[0, c] == x).all():
+            self._fold(np.zeros(1, int), np.array([c]))
+            self._U[0, c] = x
+        self._C[0, :, c] += dt * V
+        self._C0[0, c] += dt
+
+    def _fold(self, s: np.ndarray, col: np.ndarray) -> None:
+        """B_wu += C_wl a_u(l), m_w += C_wl (and B0, m0) for children s at object units col (one
+        column per child), then C = 0 there."""
+        ok = np.all(np.isfinite(self._U[s, col]), axis=1)
+        s, col = s[ok], col[ok]
+        if not len(s):
+            return
+        a = value_units(self._U[s, col].reshape(-1, _NF, 3))  # (k, 45) feature-value units
+        C, C0 = self._C[s, :, col], self._C0[s, col]  # (k, W), (k,)
+        self._m[s] += C
+        self._B[s] += C[:, :, None] * a[:, None, :]
+        self._m0[s] += C0
+        self._B0[s] += C0[:, None] * a
+        self._C[s, :, col] = 0.0
+        self._C0[s, col] = 0.0
+
+    def fold(self) -> None:
+        """Fold all the co-activity gathered per object into the feature-value sums."""
+        rows = np.arange(self.S)
+        for l in range(len(self.object_ids)):
+            self._fold(rows, np.full(self.S, l))
+
+    @property
+    def m(self) -> np.ndarray:
+        """(S, W) each word's co-activity with the focus [s]."""
+        self.fold()
+        return self._m
+
+    @property
+    def B(self) -> np.ndarray:
+        """(S, W, 45) each word's co-activity with each feature-value unit of the attended objects [s]."""
+        self.fold()
+        return self._B
+
+    @property
+    def m0(self) -> np.ndarray:
+        """(S,) the time the child attended anything [s]."""
+        self.fold()
+        return self._m0
+
+    @property
+    def B0(self) -> np.ndarray:
+        """(S, 45) the time each feature-value unit was attended [s]."""
+        self.fold()
+        return self._B0
 
     # --- reading what was learned -----------------------------------------------------------
     def lift(self) -> np.ndarray:
         """(S, W, 45) L+_wu = max(0, p_wu - q_u): how much more the feature-value unit u is
         attended while word w is active (p) than at all (q)."""
-        p = np.divide(self.B, self.m[..., None], out=np.zeros_like(self.B), where=self.m[..., None] > 0)
-        q = np.divide(self.B0, self.m0[:, None], out=np.zeros_like(self.B0), where=self.m0[:, None] > 0)
+        B, m, B0, m0 = self.B, self.m, self.B0, self.m0
+        p = np.divide(B, m[..., None], out=np.zeros_like(B), where=m[..., None] > 0)
+        q = np.divide(B0, m0[:, None], out=np.zeros_like(B0), where=m0[:, None] > 0)
         return np.maximum(p - q[:, None, :], 0.0)
 
     def selectivity(self) -> np.ndarray:
@@ -179,8 +255,10 @@ class WordLearner:
     def child(self, s: int) -> "WordLearner":
         """Child s of a cohort as a learner of its own."""
         one = WordLearner(self.cfg, tuple(self.object_ids), 1, tuple(self.words))
-        for name in _STATE:
-            setattr(one, name, getattr(self, name)[s:s + 1].copy())
+        self.fold()
+        one.A = self.A[s:s + 1].copy()
+        for name in ("m", "B", "m0", "B0"):
+            setattr(one, "_" + name, getattr(self, "_" + name)[s:s + 1].copy())
         return one
 
     def lexicon(self, s: int = 0) -> list[dict]:

@@ -22,9 +22,10 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   next to a visible cup is *inside* it (nested): it stays a member of its container's subnetwork,
   moving with it, until it is seen again. An object that disappears next to something else (a cup
   under the caretaker's hand) is *hidden* there: it stays where it was last seen, a member of
-  that object's subnetwork while that object is next to it; a hidden cup whose hider comes to
-  touch a visible cup (lowered into it), one it was not with when the cup vanished, is then
-  inside that cup. Appearing and vanishing are not
+  that object's subnetwork while that object is next to it; hidden in the hand that held it (in
+  its subnetwork as it vanished), it moves with that hand however long it stays hidden; a hidden
+  cup whose hider comes to touch a visible cup (lowered into it), one it was not with when the
+  cup vanished, is then inside that cup. Appearing and vanishing are not
   feature events (the features of an unseen object are unknown); a subnetwork's structural events
   are contact (objects join), separation (objects part) and disappearance (a cup nested into one
   of its cups).
@@ -263,6 +264,12 @@ class ObjectRecognition:
             root = np.where(deeper, nxt, root)
         hidden = self.hider >= 0
         if hidden.any():
+            # hidden in the hand that held it (in its subnetwork when it vanished: a carried cup the
+            # hand covers): it moves with that hand; hidden under a hand not holding it: it stays
+            h = np.maximum(self.hider, 0)
+            carried = hidden & ~self.is_cup[h] & self.hider_had[np.arange(len(h)), np.arange(len(h))]
+            carried &= visible[h] & np.isfinite(pos[h]).all(axis=1) & np.isfinite(self.position[h]).all(axis=1)
+            self.held_at[carried] += pos[h[carried]] - self.position[h[carried]]
             pos[hidden] = self.held_at[hidden]
         if nested.any():
             pos[nested] = pos[root[nested]]

@@ -23,7 +23,9 @@ Per tick, for the word forms W heard so far and the child's n object units:
   is bound to in feature f is where p_w = B_w / m_w exceeds q = B0 / m0 (the lift
   L+ = max(0, p - q)); its *selectivity* c_wf is their distance (total variation, in [0, 1]).
   A colour word heard with red objects of every shape and size has a high c_colour and its lift
-  on high R, low G, low B; its c_shape and c_size stay near 0.
+  on high R, low G, low B; its c_shape and c_size stay near 0. (The co-activity is gathered per
+  object unit and folded into B when that object's units change: exact, and the tuned units of
+  a static object are computed once per display rather than every tick.)
 
 The **response** of the active words on object l (the top-down cue a heard word gives the
 attention, eq. 5, at test) is ``R_l = sum_w V_w (A_wl + a_w sum_u L+_wu a_u(l) / 9)``,

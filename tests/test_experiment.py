@@ -280,10 +280,10 @@ def test_real_episode_with_figures_and_resume(tmp_path, capsys):
 def test_acceptance_mcs_completes_the_seriation(tmp_path, cups, rescramble, least):
     """Multiple constraint satisfaction after a full seriation demonstration, judged from the
     world state: 20 random layouts, the child nests all cups in the demonstrated order. Seeds from
-    SERIATE_SEED_BASE (default 200, held out from tuning: docs/model.md)."""
+    SERIATE_SEED_BASE (default 300, held out from tuning: docs/model.md)."""
     import argparse
 
-    base = int(__import__("os").environ.get("SERIATE_SEED_BASE", "200"))
+    base = int(__import__("os").environ.get("SERIATE_SEED_BASE", "300"))
     args = argparse.Namespace(episodes=20, models="mcs", cups=cups, seed_base=base, rescramble=rescramble,
                               source=None, stream=None, figures=False, config=None, out=str(tmp_path))
     assert ex.run(args) == 0

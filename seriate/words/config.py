@@ -56,7 +56,8 @@ def memory_tau(model_cfg, words_cfg: WordsConfig, dt: float) -> float:
 
     ``words.memory_time`` > 0 sets the time constant; else the model's cell-assembly decay:
     ``model.assemblies`` in seconds if the model has it (``memory_time`` / ``tau_time``), else
-    its per-tick ``tau`` at the camera's 30 Hz, T = -1 / (30 ln tau) (3.3 s for tau = 0.99).
+    its per-tick ``tau`` on the model's tick (``assemblies.tick`` if the model has one, else the
+    camera's 1/30 s), T = -tick / ln tau (3.3 s for tau = 0.99 per 1/30 s).
     """
     validate(words_cfg, prefix="words.")
     T = words_cfg.memory_time
@@ -66,9 +67,9 @@ def memory_tau(model_cfg, words_cfg: WordsConfig, dt: float) -> float:
             if isinstance(getattr(asm, name, None), (int, float)) and getattr(asm, name) > 0:
                 T = float(getattr(asm, name))
                 break
-        else:
-            tau = float(asm.tau)
-            T = -1.0 / (FRAME_RATE_OF_TAU * math.log(tau)) if 0 < tau < 1 else 0.0
+        else:  # per-tick tau on the model's tick (assemblies.tick when it has one, else 1/30 s)
+            tau, tick = float(asm.tau), float(getattr(asm, "tick", 1.0 / FRAME_RATE_OF_TAU))
+            T = -tick / math.log(tau) if 0 < tau < 1 else 0.0
     return math.exp(-dt / T) if T > 0 else 0.0
 
 

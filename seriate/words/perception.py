@@ -10,6 +10,7 @@ and the external units of its feature units (eq. 10), for one child or a cohort 
   model's equations written over the cohort axis: ``tests/test_words_perception.py`` checks that
   they give the model's focus, V^SA, V^I and V^OR tick by tick.
 
+The cohort takes one model tick per call (the experiment's ticks are the model's, 1/30 s).
 Both return, per tick, ``(V_SA_O, V_OR, V_E)``: (S, n) winner-take-all output, (S, n) OR units,
 (S, n, 3, 3) external units of the word-relevant features (colour, size, shape, eq. 1).
 """
@@ -66,6 +67,7 @@ class CohortPerception:
     def __init__(self, model_cfg: ModelConfig, S: int, n: int):
         self.cfg = model_cfg
         self.w = saliency_weights(model_cfg)
+        self.w_T = getattr(model_cfg.attention, "joint_attention", 1.0) * self.w.w_T  # eq. 4's gaze weight
         a = model_cfg.attention
         self.tau, self.hold = a.tau_inhibition, a.hold_time
         self.eta_OR, self.vanish = model_cfg.recognition.eta_OR, model_cfg.recognition.vanish_time
@@ -99,7 +101,7 @@ class CohortPerception:
 
     def step(self, t: float, top_down: np.ndarray | None = None):
         """One tick at time ``t`` [s]; ``top_down`` (S, n) adds V^T cues (eq. 5)."""
-        arg = self.bottom_up if top_down is None else self.bottom_up + self.w.w_T * top_down
+        arg = self.bottom_up if top_down is None else self.bottom_up + self.w_T * top_down
         V_SA = np.where(self.visible, F(arg - self.V_I), 0.0)  # eq. 9
         dt = t - self.t_prev if np.isfinite(self.t_prev) else 0.0  # [s]
         self.t_prev = t

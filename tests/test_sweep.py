@@ -157,6 +157,33 @@ def test_dry_run_counts_and_estimates(tmp_path, capsys):
     assert "8 parameter points x 10 seeds = 80 episodes" in capsys.readouterr().out
 
 
+def test_stage_as_base_and_as_axis(monkeypatch):
+    """A named developmental stage (seriate.stages.STAGES: configuration values and a retrieval
+    model) as the base or as an axis, the other axes over it; an unknown one is refused."""
+    import types
+
+    import seriate
+
+    stage = types.SimpleNamespace
+    fake = types.ModuleType("seriate.stages")
+    fake.STAGES = {"young": stage(retrieval_model="forward", overrides={"model.assemblies.tau": 0.95}),
+                   "old": stage(retrieval_model="mcs", overrides={"model.assemblies.tau": 0.99,
+                                                                   "retrieval.theta_p": 0.7})}
+    monkeypatch.setitem(sys.modules, "seriate.stages", fake)
+    monkeypatch.setattr(seriate, "stages", fake, raising=False)
+    p = _plan([], seeds="0", stage="young")
+    assert p.model == "forward" and p.base.model.assemblies.tau == 0.95
+    p = _plan([("stage", ["young", "old"]), ("retrieval.theta_p", [0.9])], seeds="0")
+    assert [(e.model, e.config.model.assemblies.tau, e.config.retrieval.theta_p) for e in p.episodes] == \
+        [("forward", 0.95, 0.9), ("mcs", 0.99, 0.9)]
+    assert len(groups(p.episodes)) == 1  # the stage changes the child, not the demonstration
+    with pytest.raises(ConfigError, match="axis stage: unknown stage 'baby'; known stages: young, old"):
+        _plan([("stage", ["young", "baby"])])
+    fake.STAGES["bad"] = stage(retrieval_model="mcs", overrides={"model.assemblies.tau": 2.0})
+    with pytest.raises(ConfigError, match="stage 'bad': model.assemblies.tau = 2.0 is out of range"):
+        _plan([], stage="bad")
+
+
 def test_seeds_and_keys():
     assert parse_seeds("0-3,7,2") == [0, 1, 2, 3, 7] and parse_seeds(5) == [5] and parse_seeds([4, 1]) == [4, 1]
     with pytest.raises(ConfigError):

@@ -15,7 +15,9 @@ A sweep file (TOML)::
 
 An axis is any configuration field by its dotted name (``seriate config`` lists them) or one of
 the episode settings ``retrieval_model``, ``cups`` (``world.n_cups``), ``source``
-(``camera.source``), ``rescramble``; ``demo.strategy`` is a configuration field. Every value of
+(``camera.source``), ``rescramble``; ``demo.strategy`` is a configuration field. ``stage`` (a
+base, or an axis ``stage = ["12m", "20m", "30m"]``) is a named developmental stage of
+``seriate.stages.STAGES``: its configuration values and retrieval model, under the other axes. Every value of
 every axis is checked against the field's range, and every parameter point's whole
 configuration is validated, before any episode runs: a bad one raises ConfigError naming it.
 
@@ -220,25 +222,39 @@ def _check_setting(name: str, value: Any, where: str) -> Any:
     return value
 
 
-def stage_overrides(name: str) -> dict:
-    """The configuration of a named developmental stage (``seriate.stages.STAGES``), as dotted
-    names -> values; ConfigError naming the stage when there is no such stage."""
+def stage_overrides(name: Any, where: str = "stage") -> dict:
+    """The settings of a named developmental stage (``seriate.stages.STAGES``: its
+    configuration values by dotted name, and its ``retrieval_model``); ConfigError naming the
+    stage when there is no such stage."""
     try:
-        from .. import stages  # planned: named developmental presets
+        from .. import stages  # named developmental presets (owned by the model's engineers)
     except ImportError:
         stages = None
     table = getattr(stages, "STAGES", None) if stages is not None else None
-    if not table or name not in table:
-        known = f"; known stages: {', '.join(sorted(table))}" if table else \
+    if not table or not isinstance(name, str) or name not in table:
+        known = f"; known stages: {', '.join(table)}" if table else \
             " (this version defines no developmental stages)"
-        raise ConfigError(f"unknown stage {name!r}{known}")
+        raise ConfigError(f"{where}: unknown stage {name!r}{known}")
     preset = table[name]
-    preset = getattr(preset, "overrides", preset)
-    if callable(preset):
-        preset = preset()
-    if not isinstance(preset, Mapping):
-        raise ConfigError(f"stage {name!r} is not a table of configuration settings")
-    return dict(_flatten_axes(preset))
+    over = getattr(preset, "overrides", preset)
+    if not isinstance(over, Mapping):
+        raise ConfigError(f"{where}: stage {name!r} is not a table of configuration settings")
+    out = dict(_flatten_axes(over))
+    model = getattr(preset, "retrieval_model", None)
+    if model is not None:
+        out["retrieval_model"] = model
+    return out
+
+
+def _with_stage(cfg, model: str, name: Any, where: str):
+    """(cfg, retrieval model) with the stage's settings applied."""
+    for k, v in stage_overrides(name, where).items():
+        c = _canonical(k)
+        if c == "retrieval_model":
+            model = _check_setting(c, v, f"{where} {name!r}")
+        else:
+            cfg = _apply(cfg, c, v, f"{where} {name!r}")
+    return cfg, model
 
 
 def _digest(data: Any) -> str:
@@ -272,15 +288,16 @@ def build_plan(axes: list[tuple[str, Any]], seeds: Any, combine: str = "grid", c
         raise ConfigError(f"combine = {combine!r} is not allowed: one of 'grid', 'zip'")
     seed_list = parse_seeds(seeds)
     cfg = load_config(config)
+    model, rescramble = cfg.retrieval.model, False
     if stage is not None:
-        for name, value in stage_overrides(stage).items():
-            cfg = _apply(cfg, _canonical(name), value, f"stage {stage!r}")
+        cfg, model = _with_stage(cfg, model, stage, "stage")
     if base:
         try:
             cfg = update(cfg, base)
         except ConfigError as exc:
             raise ConfigError(f"base: {exc}") from None
-    model, rescramble = cfg.retrieval.model, False
+        if "retrieval" in base and "model" in base["retrieval"]:
+            model = cfg.retrieval.model
     for name, value in (settings or {}).items():
         if value is None:
             continue
@@ -311,7 +328,10 @@ def build_plan(axes: list[tuple[str, Any]], seeds: Any, combine: str = "grid", c
         seen[c] = name
         norm = []
         for v in values:
-            if c in SETTINGS:
+            if c == "stage":
+                _with_stage(cfg, model, v, where)  # the stage exists and its values are allowed
+                norm.append(v)
+            elif c in SETTINGS:
                 norm.append(_check_setting(c, v, where))
             else:  # the field's own check: type and range (the whole configuration is checked below)
                 got = _apply(cfg, c, v, where)
@@ -322,7 +342,7 @@ def build_plan(axes: list[tuple[str, Any]], seeds: Any, combine: str = "grid", c
                 norm.append(getattr(obj, leaf))
         if len(set(map(repr, norm))) != len(norm):
             raise ConfigError(f"{where} repeats a value: {values}")
-        checked.append((c if c in SETTINGS else name, norm))  # named as the user named it
+        checked.append((c if c in SETTINGS or c == "stage" else name, norm))  # named as the user named it
 
     if combine == "zip" and checked:
         lengths = {len(v) for _, v in checked}
@@ -338,8 +358,10 @@ def build_plan(axes: list[tuple[str, Any]], seeds: Any, combine: str = "grid", c
     plan = Plan(checked, combine, seed_list, cfg, model, rescramble, points, code=code)
     for point in points:
         pcfg, pmodel, presc = cfg, model, rescramble
-        for a, v in point:
-            if a == "retrieval_model":
+        for a, v in sorted(point, key=lambda av: av[0] != "stage"):  # a stage first, then the axes over it
+            if a == "stage":
+                pcfg, pmodel = _with_stage(pcfg, pmodel, v, "axis stage")
+            elif a == "retrieval_model":
                 pmodel = v
             elif a == "rescramble":
                 presc = v

@@ -56,7 +56,7 @@ def real_episode(cfg, model: str, seed: int, rescramble: bool, cache: dict) -> d
         learned = learn_from_stream(cache["frames"], cfg.model, sections(cfg)[0])
         cache["watched"] = Watched(learned, w.demo, w.xy, w.initial, None, w.frames)
         cache["learning"] = lk
-    elif cache.get("learned_seed") != seed:
+    elif cache.get("learned_seed") != seed and cache.get("need_frames", True):
         import tempfile
 
         _drop_frames(cache)
@@ -114,7 +114,8 @@ def run_group(episodes: list[dict], results: str, code: str, episode_fn: Episode
     from .version import code_version
 
     fn = episode_fn or real_episode
-    cache: dict = {}
+    # record the frames the child saw only when some episode will learn again from them
+    cache: dict = {"need_frames": len({learning_key(ep["config"]) for ep in episodes}) > 1}
     out = []
     mine = code_version() if check_code else code
     for ep in episodes:

@@ -183,10 +183,16 @@ class MotorServo:
         else:
             r = StepResult(q=self.q_ref, dq=np.zeros(len(self.names)))
         dq = (r.q - self.q_ref) / self.dt  # [rad/s] the reference's velocity over this step
-        self.q_ref = r.q
+        q0, self.q_ref = self.q_ref, r.q
         self.last = r
-        self.scene.command(self.robot, self.names, self.q_ref, dq)
-        self.scene.step(self.control_steps)
+        # the joints' position targets move along the step at its velocity, one physics step at
+        # a time, as a servo drive interpolates its set-point: a target that jumped once per
+        # control step kicked the palm to ~1.7x its mean speed at every step, and a carried
+        # nest's inner cup was pushed through its container's wall (5-cup seed 108 shifted 0.5 mm)
+        n = self.control_steps
+        for i in range(1, n + 1):
+            self.scene.command(self.robot, self.names, q0 + (i / n) * (r.q - q0), dq)
+            self.scene.step(1)
         for f in self.on_step:
             f(self.scene)
         return r

@@ -23,11 +23,15 @@ class WorldConfig:
     seed: int = param(0, lo=0, hi=2**31 - 1, doc="seed of the random layout and of all noise")
     time_step: float = param(
         1 / 120, lo=1e-4, hi=0.02, unit="s",
-        doc="physics time step (120 Hz nests every cup size reliably; benchmarks/README.md)",
+        doc="physics time step (120 Hz, sub-stepped while a nest is carried: world.nest_substeps)",
     )
     gravity: float = param(9.81, lo=0.0, hi=20.0, unit="m/s^2", doc="gravity magnitude")
     solver_iterations: int = param(
         20, lo=5, hi=500, doc="constraint-solver iterations per physics step (PyBullet)"
+    )
+    nest_substeps: int = param(
+        2, lo=1, hi=16,
+        doc="physics sub-steps per time step while a hand holds a cup touching other cups (a carried nest)",
     )
     contact_breaking_threshold: float = param(
         0.002, lo=1e-4, hi=0.05, unit="m",

@@ -98,6 +98,8 @@ class Scene:
         self.robots: dict[str, RobotBody] = {}
         self.grasps: dict[tuple[str, str], tuple[str, int]] = {}  # (robot, side) -> (cup, constraint)
         self._rest_probe: dict[int, tuple[np.ndarray, tuple, float]] = {}  # body -> (pos, orn, time)
+        self._holds_nest: dict[tuple[str, str], bool] = {}  # (robot, side) -> its cup touches others
+        self._substeps = 0  # physics sub-steps per time step now (0: one step, PyBullet's default)
 
     @staticmethod
     def build(cfg: WorldConfig, gui: bool = False, cup_positions: np.ndarray | None = None) -> "Scene":
@@ -216,6 +218,10 @@ class Scene:
         p.changeConstraint(cid, maxForce=self.cfg.grasp_force, physicsClientId=self.client)
         self.grasps[(robot, side)] = (cup.name, cid)
         self.wake(cup)
+        cups = {c.body_id for c in self.cups}
+        self._holds_nest[(robot, side)] = any(
+            cp[2] in cups for cp in p.getContactPoints(bodyA=cup.body_id, physicsClientId=self.client))
+        self._sub_step()
         return cid
 
     def release(self, robot: str, side: str) -> str | None:
@@ -225,7 +231,23 @@ class Scene:
             return None
         p.removeConstraint(held[1], physicsClientId=self.client)
         self.wake(self.cup(held[0]))
+        self._holds_nest.pop((robot, side), None)
+        self._sub_step()
         return held[0]
+
+    def _sub_step(self) -> None:
+        """``world.nest_substeps`` physics sub-steps per time step while a hand holds a cup that
+        touches other cups (a nest, or a cup lifted out of one), a single step otherwise. A carried
+        nest is a stack of contacts hanging from a constraint; at 120 Hz its inner cups crept
+        through the carried cup's floor (~5 mm in 1 s of a carry: the 8-cup standard seriation
+        failed in 3 of 4 runs with its cups shifted by 0.5 mm; a 3 mm floor or 50 solver
+        iterations did not help), at 240 Hz they hold (20 of 20, tests/test_demo_robustness.py).
+        Sub-stepping only then spends the finer step only where it is needed (a 5-cup seriation
+        costs ~55 % more CPU at 240 Hz throughout)."""
+        k = self.cfg.nest_substeps if any(self._holds_nest.values()) else 0  # 0: PyBullet's one step
+        if k != self._substeps:
+            p.setPhysicsEngineParameter(numSubSteps=k, physicsClientId=self.client)
+            self._substeps = k
 
     def wake(self, cup: CupBody) -> None:
         """Wake ``cup``: a sleeping cup is frozen until something moving touches it."""

@@ -188,10 +188,11 @@ def episode(cfg, model: str, seed: int, rescramble: bool, cache: dict, stream: s
     return res.row()
 
 
-def experiment_rows(results: list[dict], plan) -> list[dict]:
-    """episodes.csv rows (COLUMNS, as text) of the sweep's result data, in the plan's order."""
+def experiment_rows(episodes: list, results: list[dict]) -> list[dict]:
+    """episodes.csv rows (COLUMNS, as text) of the episodes' (``seriate.sweep.spec.Episode``)
+    result data."""
     out = []
-    for e, d in zip(plan.episodes, results):
+    for e, d in zip(episodes, results):
         row = dict(d.get("row") or {})
         row.setdefault("model", e.model)
         row.setdefault("seed", e.seed)
@@ -229,36 +230,14 @@ def run_experiment(plan, folder: Path, workers: int | None = None, episode_fn=No
 
     stream = stream if stream is not None else sys.stderr
     try:
-        run_sweep(plan, folder, Where(workers=workers), episode_fn, stream=_Renamed(stream))
+        run_sweep(plan, folder, Where(workers=workers), episode_fn, stream=stream,
+                  done_words="episodes already done")
     finally:  # also after Ctrl-C: episodes.csv holds every finished episode
         have = done_results(plan, folder)
         done = [e for e in plan.episodes if e.key in have]
-        from ..sweep.spec import Plan
-
-        part = Plan(plan.axes, plan.combine, plan.seeds, plan.base, plan.model, plan.rescramble,
-                    plan.points, done, plan.code)
-        rows = experiment_rows([have[e.key] for e in done], part)
+        rows = experiment_rows(done, [have[e.key] for e in done])
         _rewrite(folder / CSV_FILE, rows)
     return rows
-
-
-class _Renamed:
-    """The sweep's resume line in this command's words."""
-
-    def __init__(self, stream: TextIO):
-        self.stream = stream
-
-    def write(self, text: str) -> int:
-        if text.startswith("resuming: ") and text.rstrip().endswith(" done"):
-            text = text.rstrip()[: -len(" done")] + " episodes already done\n"
-        return self.stream.write(text)
-
-    def flush(self) -> None:
-        self.stream.flush()
-
-    def isatty(self) -> bool:
-        isatty = getattr(self.stream, "isatty", None)
-        return bool(isatty and isatty())
 
 
 def _truthy(v) -> bool:

@@ -142,7 +142,7 @@ EPISODE_FN = None  # the episode function the workers run (None: seriate.sweep.t
 
 
 def run(args) -> int:
-    from ..sweep.runner import Where, done_results, run_sweep
+    from ..sweep.runner import Where, default_workers, done_results, run_sweep
     from ..sweep.spec import estimate_cpu, groups
 
     if args.report is not None:
@@ -157,8 +157,7 @@ def run(args) -> int:
         have = done_results(plan, folder) if folder.is_dir() else {}
         todo = [e for e in plan.episodes if e.key not in have]
         cpu = estimate_cpu(todo)
-        workers = args.workers or (None if args.scheduler else __import__(
-            "seriate.sweep.runner", fromlist=["default_workers"]).default_workers())
+        workers = args.workers or (None if args.scheduler else default_workers())
         print(f"{len(plan.points)} parameter points x {len(plan.seeds)} seeds = {len(plan.episodes)} episodes"
               + (f", {len(have)} already done" if have else "") + f"; {len(todo)} to run in "
               f"{len(groups(todo))} demonstrations")

@@ -141,10 +141,12 @@ def write_plan(plan: Plan, folder: Path) -> None:
 
 
 def run_sweep(plan: Plan, folder: str | Path, where: Where | None = None, episode_fn=None,
-              stream: TextIO | None = None, retry_errors: bool = False, client=None) -> list[dict]:
+              stream: TextIO | None = None, retry_errors: bool = False, client=None,
+              done_words: str = "done") -> list[dict]:
     """Run every episode of ``plan`` that has no result in ``folder``; collect; return the
     results.csv rows (in the plan's order). ``client``: a connected ``distributed.Client`` to
-    use (left open) instead of the cluster ``where`` names."""
+    use (left open) instead of the cluster ``where`` names. ``done_words``: the end of the
+    "resuming: N of M ..." line."""
     stream = stream if stream is not None else sys.stderr
     folder = Path(folder).resolve()
     rdir = folder / RESULTS_DIR
@@ -157,7 +159,7 @@ def run_sweep(plan: Plan, folder: str | Path, where: Where | None = None, episod
     total = len(plan.episodes)
     todo = [e for e in plan.episodes if e.key not in have]
     if have:
-        stream.write(f"resuming: {len(have)} of {total} done\n")
+        stream.write(f"resuming: {len(have)} of {total} {done_words}\n")
         stream.flush()
     lost: dict[str, dict] = {}
     own = client is None

@@ -211,17 +211,21 @@ def test_seeds_and_keys():
 def test_embedded_cluster_listens_on_localhost_only():
     from distributed import Client
 
+    def listening():
+        procs = [psutil.Process()] + psutil.Process().children(recursive=True)
+        return {(p.pid, c.laddr) for p in procs for c in p.net_connections(kind="inet")
+                if c.status == psutil.CONN_LISTEN}
+
+    before = listening()  # (sockets another test of this process may have left open)
     cluster = local_cluster(1)
     try:
         with Client(cluster) as client:
             assert client.submit(os.getpid, pure=False).result() != os.getpid()  # a worker process
             assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
             assert cluster.dashboard_link.startswith("http://127.0.0.1:")
-            procs = [psutil.Process()] + psutil.Process().children(recursive=True)
-            listening = [c.laddr for p in procs for c in p.net_connections(kind="inet")
-                         if c.status == psutil.CONN_LISTEN]
-            assert len(listening) >= 3  # scheduler, dashboard, worker
-            assert all(a.ip == "127.0.0.1" for a in listening), listening
+            new = listening() - before
+            assert len({pid for pid, _ in new}) >= 2 and len(new) >= 3  # scheduler, dashboard; the worker
+            assert all(a.ip == "127.0.0.1" for _, a in new), new
     finally:
         cluster.close()
 
@@ -317,7 +321,8 @@ def test_killed_worker_reruns_its_task_elsewhere(tmp_path, monkeypatch):
     t.start()
     rows = run_sweep(plan, folder, Where(workers=2), nest_episode, stream=io.StringIO())
     t.join(5)
-    assert killed and not psutil.pid_exists(killed["pid"]) or psutil.Process(killed["pid"]).status() == "zombie"
+    assert killed, "the episode to kill never started"
+    assert not psutil.pid_exists(killed["pid"]) or psutil.Process(killed["pid"]).status() == psutil.STATUS_ZOMBIE
     assert [r["outcome"] for r in rows] == ["ok"] * 8, [r["error"] for r in rows]
     seven = json.loads((folder / RESULTS_DIR / f"{plan.episodes[3].key}.json").read_text())
     assert seven["pid"] != killed["pid"]

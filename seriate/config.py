@@ -21,6 +21,7 @@ from .control.config import ControlConfig
 from .imitation.config import ImitationConfig, RetrievalConfig
 from .model.config import ModelConfig
 from .robota_driver.config import RobotaConfig
+from .speech.config import SpeechConfig
 from .vision.config import CameraConfig
 from .world.config import DemoConfig, WorldConfig
 
@@ -35,6 +36,7 @@ class Config:
     robota: RobotaConfig = section(RobotaConfig)
     retrieval: RetrievalConfig = section(RetrievalConfig)
     imitation: ImitationConfig = section(ImitationConfig)
+    speech: SpeechConfig = section(SpeechConfig)
 
     def to_dict(self) -> dict[str, Any]:
         return to_dict(self)

@@ -167,6 +167,7 @@ class Watched:
     initial: object  # WorldState before the demonstration
     log: object = None  # world.log.DemoLog, when kept
     frames: int = 0  # FeatureFrames the child saw
+    spoken: list = field(default_factory=list)  # speech.narrator.Spoken: the caretaker's utterances
 
 
 def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = None, watch: bool = True,
@@ -220,17 +221,28 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
         initial = world_state(scene)
         xy = np.array([initial.cups[c.name].position[:2] for c in sorted(scene.cups, key=lambda c: c.index)])
         plan = plan_demonstration(cfg.demo.strategy, initial, cfg.demo)
-        demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step, log=log)
+        narrator = None
+        if cfg.speech.enabled:  # the caretaker narrates (seriate.speech; reads the scene only)
+            from .speech.narrator import Narrator
+
+            narrator = Narrator(cfg.speech, scene, plan, seed, log)
+        demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step, log=log,
+                                 on_event=narrator.on_event if narrator is not None else None)
+        spoken = narrator.spoken if narrator is not None else []
         learned = None
         if learner is not None:
             t0 = time.perf_counter()
             learned = learner.result(retrieval)
             timings.model += time.perf_counter() - t0
             if recorder is not None:
+                if spoken:  # the narration rides along in the stream's header (docs/speech.md)
+                    from .speech.narrator import utterances_json
+
+                    recorder.meta["utterances"] = utterances_json(narrator.utterances())
                 recorder.save(record_stream)
     finally:
         scene.close()
-    return Watched(learned, demo, xy, initial, log, frames[0])
+    return Watched(learned, demo, xy, initial, log, frames[0], spoken)
 
 
 def attended_mask(source, image, focus: int):

@@ -47,6 +47,8 @@ def add_arguments(parser) -> None:
                         help="hand the cups back to the child in a new scrambled array before it imitates")
     parser.add_argument("--no-imitation", action="store_true",
                         help="the caretaker's demonstration alone (no child watching or imitating)")
+    parser.add_argument("--no-speech", action="store_true",
+                        help="the caretaker demonstrates in silence (default: it narrates, docs/speech.md)")
     parser.add_argument("--source", default=None, choices=("camera", "ground_truth"),
                         help="the child's frames: its eye cameras (default) or the labelled ground truth")
     parser.add_argument("--solver", default=None, help=f"kinematic solver: dls or qp (default {ControlConfig().solver})")
@@ -92,7 +94,7 @@ def run(args) -> int:
     cfg = load_config(args.config, {
         "world.n_cups": args.cups, "demo.strategy": args.strategy, "world.seed": args.seed,
         "world.layout": args.layout, "control.solver": args.solver, "retrieval.model": args.model,
-        "camera.source": args.source,
+        "camera.source": args.source, "speech.enabled": False if getattr(args, "no_speech", False) else None,
     })
     gui = bool(args.gui)
     why = display_problem() if gui else None  # e.g. DISPLAY not set, or no X server behind it
@@ -114,6 +116,7 @@ def run(args) -> int:
           f"{sum(m.ok for m in result.moves)}/{len(result.moves)} moves in {result.duration:.1f} s simulated")
     print(f"demonstration: {'matches' if o.matches else 'does NOT match'} the strategy: {o.reason}")
     print(f"caretaker's structure: {describe_forest(o.forest)}")
+    _print_narration(result, watched.spoken)
     sim = result.duration
     if imitation:
         sys.stdout.flush()
@@ -168,6 +171,12 @@ def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -
     try:
         folder.mkdir(parents=True, exist_ok=True)
         watched.log.save(folder)
+        if watched.spoken:  # the narration in the word learner's format (seriate words learn --utterances)
+            from ..speech.narrator import UTTERANCES_FILE, utterances_json
+
+            _write_json(folder / UTTERANCES_FILE, utterances_json(sorted((s.utterance for s in watched.spoken),
+                                                                          key=lambda u: u.t)))
+            files.append(UTTERANCES_FILE)
         _write_json(folder / DEMO_MOTOR_TARGETS_FILE, motor_targets(result))
         if res is None:
             _write_json(folder / MOTOR_TARGETS_FILE, motor_targets(result))
@@ -190,6 +199,20 @@ def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -
         })
     except OSError as exc:
         raise SeriateError(f"cannot write the run folder {str(folder)!r}: {exc.strerror}") from None
+
+
+def _print_narration(result, spoken) -> None:
+    """The caretaker's moves, each with what it said while doing it."""
+    if not spoken:
+        return
+    for i in [*range(len(result.moves)), -1]:
+        said = "; ".join(f'"{s.text()}" ({s.utterance.t:.1f} s)' for s in spoken if s.move == i)
+        if i >= 0:
+            m = result.moves[i]
+            print(f"  move {i + 1}: {m.move.target} -> {m.move.recipient} ({m.move.hand} hand)"
+                  + (f"  caretaker: {said}" if said else ""))
+        elif said:
+            print(f"  at rest: caretaker: {said}")
 
 
 def _print_child(res, cfg) -> None:

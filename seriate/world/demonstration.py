@@ -170,10 +170,13 @@ def _container(state: WorldState, scene, target: str, recipient: str) -> str:
 
 def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: DemoConfig | None = None,
                       control: ControlConfig | None = None, on_step: Callable | None = None,
-                      log: DemoLog | None = None) -> DemoResult:
+                      log: DemoLog | None = None, on_event: Callable | None = None) -> DemoResult:
     """Execute ``plan`` with the caretaker; ``on_step(scene)`` after every control step.
 
-    solver: "dls" or "qp" (default: ``control.solver``)."""
+    solver: "dls" or "qp" (default: ``control.solver``). ``on_event(kind, scene, **data)``: told
+    when the caretaker turns its gaze to a cup (``"gaze"``, ``cup``; ``rest=True`` at the end) and
+    when a move starts (``"move"``, ``move``); it must only read the scene (the narrator of
+    ``seriate.speech``)."""
     demo = demo if demo is not None else DemoConfig()
     control = control if control is not None else ControlConfig()
     solver = solver if solver is not None else control.solver
@@ -185,7 +188,7 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
     for i, move in enumerate(plan.moves):
         if log is not None:
             log.move = i
-        results.append(_execute(scene, servo, move, demo, log))
+        results.append(_execute(scene, servo, move, demo, log, on_event))
         following = plan.moves[i + 1] if i + 1 < len(plan.moves) else None
         if following is not None and following.hand != move.hand:
             # the other hand acts next: this one goes back to rest, out of the way of the cups
@@ -193,7 +196,7 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
             _to_rest(scene, servo, move.hand, demo)
     if log is not None:
         log.move = -1
-    _rest(scene, servo, demo, plan, log)
+    _rest(scene, servo, demo, plan, log, on_event)
     final = world_state(scene)
     return DemoResult(plan, results, final, judge(plan, results, final), scene.time - t0)
 
@@ -218,11 +221,15 @@ def _gaze(servo, log, point_fn) -> None:
     servo.gaze = g
 
 
-def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None) -> MoveResult:
+def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None,
+             on_event: Callable | None = None) -> MoveResult:
     side, tol, tmo = move.hand, demo.reach_tolerance, demo.segment_timeout
     target = scene.cup(move.target)
     done: list[str] = []
     _gaze(servo, log, _cup_centre(scene, move.target))
+    if on_event is not None:
+        on_event("gaze", scene, cup=move.target)
+        on_event("move", scene, move=move)
 
     def run(res: prim.PrimitiveResult) -> bool:
         done.append(str(res))
@@ -271,10 +278,13 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None) ->
     return MoveResult(move, ok, done, carried, *xyz)
 
 
-def _rest(scene, servo, demo: DemoConfig, plan: DemoPlan, log: DemoLog | None) -> None:
+def _rest(scene, servo, demo: DemoConfig, plan: DemoPlan, log: DemoLog | None,
+          on_event: Callable | None = None) -> None:
     """Back to the rest posture, looking at the structure built."""
     last = plan.moves[-1].recipient if plan.moves else scene.cups[-1].name
     _gaze(servo, log, _cup_centre(scene, last))
+    if on_event is not None:
+        on_event("gaze", scene, cup=last, rest=True)
     for side in ("left", "right"):
         _to_rest(scene, servo, side, demo)
 

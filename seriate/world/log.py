@@ -15,7 +15,8 @@
     held         (T, H)     index of the cup each hand holds (-1: none)
     cup_names, hand_names, joint_names: the labels of the axes above
 
-``events.json``: ``[{"t": s, "kind": "grasp" | "release" | "nest", ...}, ...]`` in time order.
+``events.json``: ``[{"t": s, "kind": "grasp" | "release" | "nest" | "utterance", ...}, ...]`` in
+time order (utterances: the caretaker's narration, ``seriate.speech.narrator``).
 Files are written deterministically: the same run gives byte-identical files.
 """
 
@@ -102,6 +103,10 @@ class DemoLog:
         self.events.append(e)
         return e
 
+    def utter(self, event: dict) -> None:
+        """An utterance event (it may start a little before its event: kept in time order at save)."""
+        self.events.append(event)
+
     def arrays(self) -> dict[str, np.ndarray]:
         n, h = len(self.scene.cups), len(HANDS)
         shapes = {"cup_pos": (n, 3), "cup_quat": (n, 4), "hand_pos": (h, 3), "hand_quat": (h, 4),
@@ -123,7 +128,8 @@ class DemoLog:
         log_path = folder / LOG_FILE
         write_npz(log_path, self.arrays())
         ev_path = folder / EVENTS_FILE
-        ev_path.write_text(json.dumps(self.events, indent=1) + "\n")
+        events = sorted(self.events, key=lambda e: e["t"])  # stable: the others are in order already
+        ev_path.write_text(json.dumps(events, indent=1) + "\n")
         return log_path, ev_path
 
 

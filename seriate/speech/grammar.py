@@ -1,0 +1,89 @@
+"""The caretaker's small grammar (issue 16, after Greenfield's parallel of action and sentence
+structures): every sentence is a tuple of word forms (the word learner's utterance format).
+
+- look:        "look at the small red cup"
+- put:         "put the red cup in the blue cup"                     (a pairing: verb, object, place)
+- conjunction: "put the red cup and the green cup in the blue cup"   (several cups into one: a pot)
+- relative:    "put the cup with the red cup in it in the big cup"   (a unit moves: a subassembly)
+
+Colour words are the cups' own (``seriate.robots.cups.CUP_COLOURS``). Size words are relative to
+the cups on the table: in a look sentence "small" (below the median size of the table's cups) or
+"big" (above; the median cup of an odd number gets none); in a put sentence the moved cup is
+"smaller" and the recipient "bigger" (comparing the two cups of the sentence).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+COLOUR, SIZE = "colour", "size"  # what a put sentence names its cups by
+NOUN = "cup"
+#: words about nothing in view (speech.noise): colours no cup has, objects not on the table
+DISTRACTOR_COLOURS = ("orange", "pink", "white", "black", "brown")
+DISTRACTOR_NOUNS = ("ball", "dog", "spoon", "block", "hat")
+
+
+@dataclass(frozen=True)
+class CupView:
+    """What the grammar needs of one cup: its name, colour word and size index (0 smallest)."""
+
+    name: str
+    colour: str
+    index: int
+
+
+def size_word(cup: CupView, table: list[CupView]) -> str | None:
+    """"small" / "big" relative to the cups on the table (None for the median of an odd number)."""
+    sizes = sorted(c.index for c in table)
+    n = len(sizes)
+    rank = sizes.index(cup.index)
+    if 2 * rank + 1 < n:
+        return "small"
+    if 2 * rank + 1 > n:
+        return "big"
+    return None
+
+
+def cup_words(cup: CupView, table: list[CupView], by: str = COLOUR, other: CupView | None = None) -> tuple[str, ...]:
+    """A noun phrase for ``cup``: "the red cup" (by colour), or by size: "the smaller cup" when
+    compared with ``other`` (the other cup of the sentence), "the small cup" when not."""
+    if by == COLOUR:
+        return ("the", cup.colour, NOUN)
+    if other is not None:
+        return ("the", "smaller" if cup.index < other.index else "bigger", NOUN)
+    s = size_word(cup, table)
+    return ("the", s, NOUN) if s else ("the", cup.colour, NOUN)
+
+
+def look_sentence(cup: CupView, table: list[CupView]) -> tuple[str, ...]:
+    """"look at the small red cup" (the size word left out for the median cup)."""
+    s = size_word(cup, table)
+    return ("look", "at", "the", *((s,) if s else ()), cup.colour, NOUN)
+
+
+def unit_words(unit: list[CupView], table: list[CupView], by: str, other: CupView | None) -> tuple[str, ...]:
+    """The moved unit: a single cup, or "the cup with <the cup inside> in it" (a relative clause,
+    embedded once per level of the unit: unit[0] outermost, unit[1] directly inside it, ...)."""
+    if len(unit) == 1:
+        return cup_words(unit[0], table, by, other)
+    return ("the", NOUN, "with", *unit_words(unit[1:], table, COLOUR, None), "in", "it")
+
+
+def put_sentence(units: list[list[CupView]], recipient: CupView, table: list[CupView],
+                 by: str = COLOUR) -> tuple[str, ...]:
+    """"put <unit> [and <unit> ...] in <recipient>": one unit is a pairing's sentence, several a
+    conjunction (a pot), a unit of several cups a relative clause (a subassembly)."""
+    words: list[str] = ["put"]
+    for k, unit in enumerate(units):
+        if k:
+            words.append("and")
+        words += unit_words(unit, table, by, recipient if by == SIZE else None)
+    words.append("in")
+    single = len(units) == 1 and len(units[0]) == 1  # compared with one cup: "the bigger cup"
+    words += cup_words(recipient, table, by, units[0][0] if by == SIZE and single else None)
+    return tuple(words)
+
+
+def distractor_sentence(rng) -> tuple[str, ...]:
+    """A sentence about nothing in view (speech.noise): "look at the orange ball"."""
+    return ("look", "at", "the", str(rng.choice(DISTRACTOR_COLOURS)), str(rng.choice(DISTRACTOR_NOUNS)))

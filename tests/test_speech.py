@@ -1,0 +1,112 @@
+"""The caretaker speaks (issue 16): grammar, narration timed with the demonstration, noise, and
+the physics untouched by speech."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from seriate.config import load_config
+from seriate.errors import ConfigError
+from seriate.speech.config import SpeechConfig
+from seriate.speech.grammar import (COLOUR, SIZE, CupView, DISTRACTOR_COLOURS, look_sentence, put_sentence,
+                                    size_word)
+from seriate.speech.narrator import Narrator, utterances_json
+
+TABLE = [CupView("cup0", "red", 0), CupView("cup1", "yellow", 1), CupView("cup2", "green", 2),
+         CupView("cup3", "blue", 3)]
+R, Y, G, B = TABLE
+
+
+def words(s: str) -> tuple[str, ...]:
+    return tuple(s.split())
+
+
+def test_size_words_are_relative_to_the_table():
+    assert [size_word(c, TABLE) for c in TABLE] == ["small", "small", "big", "big"]
+    three = TABLE[1:]  # without the red cup, yellow is the smallest and green the median
+    assert [size_word(c, three) for c in three] == ["small", None, "big"]
+
+
+def test_the_sentence_forms():
+    assert look_sentence(R, TABLE) == words("look at the small red cup")
+    assert look_sentence(G, TABLE[1:]) == words("look at the green cup")  # the median: no size word
+    assert put_sentence([[R]], B, TABLE) == words("put the red cup in the blue cup")
+    assert put_sentence([[R]], B, TABLE, SIZE) == words("put the smaller cup in the bigger cup")
+    assert put_sentence([[R], [G]], B, TABLE) == words("put the red cup and the green cup in the blue cup")
+    assert put_sentence([[Y, R]], B, TABLE, SIZE) == words("put the cup with the red cup in it in the big cup")
+    assert put_sentence([[G, Y, R]], B, TABLE, COLOUR) == words(
+        "put the cup with the cup with the red cup in it in it in the blue cup")
+
+
+def _fake_scene(n=4):
+    cups = [SimpleNamespace(name=f"cup{k}", index=k, spec=SimpleNamespace(colour=c.colour)) for k, c in enumerate(TABLE[:n])]
+    return SimpleNamespace(cups=cups, time=0.0)
+
+
+def _narrate_gazes(cfg: SpeechConfig, seed: int):
+    scene = _fake_scene()
+    nar = Narrator(cfg, scene, SimpleNamespace(moves=[]), seed)
+    for k in range(20):
+        scene.time = 5.0 * k
+        nar.on_event("gaze", scene, cup=f"cup{k % 4}", rest=True)
+    return nar.spoken
+
+
+def test_utterances_follow_their_events_without_noise():
+    spoken = _narrate_gazes(SpeechConfig(), 0)
+    assert len(spoken) == 20
+    assert [s.utterance.t for s in spoken] == [s.event_t for s in spoken]  # 5 s apart: nothing queued
+    assert {s.about for s in spoken} == {"look"}
+
+
+def test_noise_is_seeded_and_shifts_and_adds_distractors():
+    cfg = SpeechConfig(noise=0.5, shift=1.0)
+    a, b, c = _narrate_gazes(cfg, 3), _narrate_gazes(cfg, 3), _narrate_gazes(cfg, 4)
+    assert [s.to_event() for s in a] == [s.to_event() for s in b]
+    assert [s.to_event() for s in a] != [s.to_event() for s in c]
+    noise = [s for s in a if s.about == "noise"]
+    assert noise and all(s.utterance.words[3] in DISTRACTOR_COLOURS for s in noise)
+    shifts = [s.utterance.t - s.event_t for s in a if s.about == "look"]
+    assert any(d < 0 for d in shifts) and any(d > 0 for d in shifts)
+    assert all(abs(d) <= 1.0 + 1e-9 for d in shifts)
+
+
+def test_speech_config_is_a_section():
+    cfg = load_config(None, {"speech.noise": 0.2})
+    assert cfg.speech.noise == 0.2 and cfg.to_dict()["speech"]["enabled"] is True
+    with pytest.raises(ConfigError, match="speech.noise"):
+        load_config(None, {"speech.noise": 1.5})
+
+
+def _demo(speech: bool, strategy: str = "pairing", n: int = 2, seed: int = 5):
+    from seriate.episode import Timings, demonstrate
+
+    cfg = load_config(None, {"world.n_cups": n, "demo.strategy": strategy, "speech.enabled": speech})
+    return demonstrate(cfg, seed, Timings(), watch=False, keep_log=True)
+
+
+def test_narration_leaves_the_physics_bit_identical(tmp_path):
+    silent, spoken = _demo(False), _demo(True)
+    a, b = silent.log.arrays(), spoken.log.arrays()
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].shape == b[k].shape and a[k].tobytes() == b[k].tobytes(), k  # bit-identical, NaN too
+    assert not silent.spoken
+    said = [s.text() for s in spoken.spoken]
+    # 2 cups: cup0 is small, cup1 big; the put sentence names them by colour or by comparison
+    assert said[0] == "look at the small red cup"
+    assert said[1] in ("put the red cup in the yellow cup", "put the smaller cup in the bigger cup")
+    assert said[2] == "look at the big yellow cup" and spoken.spoken[2].move == -1
+    spoken.log.save(tmp_path)
+    events = json.loads((tmp_path / "events.json").read_text())
+    assert [e["t"] for e in events] == sorted(e["t"] for e in events)
+    utt = [e for e in events if e["kind"] == "utterance"]
+    assert [" ".join(e["words"]) for e in utt] == said
+    grasp = next(e for e in events if e["kind"] == "grasp")
+    assert utt[0]["t"] < grasp["t"]  # the caretaker names the cup as it reaches for it
+    from seriate.words.child import Utterance
+    assert utterances_json([Utterance(1.0, ("a", "b"))]) == [{"t": 1.0, "words": ["a", "b"]}]

@@ -213,6 +213,9 @@ def test_resume_must_match_every_setting(tmp_path):
     rows = [{k: str(v) for k, v in small_episode("mcs", 0, n=5).items()}]
     with pytest.raises(ConfigError, match="cups = 5, this run has cups = 3"):
         ex.check_resume(legacy, _settings(), rows)
+    # ... and with the same cups it has no result files to resume from: refused, not overwritten
+    with pytest.raises(DataFileError, match="of an earlier seriate experiment"):
+        ex.check_resume(legacy, _settings(cups=5), rows)
 
 
 def _stream(path, n_cups):

@@ -151,6 +151,12 @@ def check_resume(folder: Path, settings: dict, rows: list[dict]) -> None:
             raise ConfigError(f"--out {str(folder)!r} was run with {what} = {a!r}, this run has {b!r}: "
                               f"a resumed experiment must match every setting that shapes an episode; "
                               f"use another --out folder")
+    if rows and not (folder / "episodes").is_dir():
+        # episodes.csv of an earlier version, without the result files it is now collected from:
+        # resuming would rerun its episodes and rewrite it without them
+        raise DataFileError(f"--out {str(folder)!r} holds {CSV_FILE} of an earlier seriate experiment "
+                            f"(no episodes/ folder of results): use another --out folder")
+    if old is not None:
         return
     try:
         folder.mkdir(parents=True, exist_ok=True)

@@ -44,10 +44,10 @@ class RetrievalConfig:
 class ImitationConfig:
     """How the child acts: motion primitives of its own arm, timing, where its cups are."""
 
-    # DLS, not the QP controller: re-checked at 09:00 UTC (commit 7b931b4) with the current
-    # qp.py, the child's first reach from its ready pose stalls 0.2-0.4 m short under QP
-    # ("unreachable"; 3-cup seed 0, 5-cup seeds 5, 10, 15, 18: no act done), under DLS it reaches
-    solver: str = param("dls", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
+    # the QP controller (issue 12): its reaches used to stall 0.2-0.4 m short because the palm's
+    # "level" was a full rotation target whose yaw the QP held; as the 2-D palm-axis task (docs/
+    # control.md) 3 cups: QP 8/8 complete vs DLS 2/6, 5 cups 2/2 vs 0/2 (seeds 300-310, untuned)
+    solver: str = param("qp", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
     orientation_cost: float = param(
         3.0, lo=0.0, lo_open=True, unit="1/rad",
         doc="cost of the hand orientation task of the child's arm (keeps a carried cup upright)",

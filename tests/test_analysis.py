@@ -149,3 +149,41 @@ def test_containment_allows_the_tilt_the_walls_permit():
     # the container's own tilt counts: a nest tipped over together is still a nest
     R = _rot(math.radians(60), (1, 0, 0))
     assert contained(s0, R @ np.array([0, 0, s1.floor_top]), R, s1, [0, 0, 0], R)
+
+
+def test_chance_is_the_share_of_the_possible_choices():
+    """Chance of a criterion: the share of every (structure, structure) choice in the same state
+    that fits it. Five lone cups: 20 choices, of which 4 fit size (cupK into cupK+1)."""
+    from seriate.analysis import choice_chance, possible_choices
+
+    s0 = state(XY)
+    assert len(possible_choices(s0)) == 20
+    act01 = classify_act(s0, state(XY, {"cup0": "cup1"}))
+    ch = choice_chance(s0, act01, "left", (0.4, -0.1), -1.0)
+    assert ch["size"] == pytest.approx(4 / 20)
+    assert 0.0 < ch["proximity"] < 1.0 and 0.0 < ch["contiguity"] <= 1.0
+    # a nest is one structure: after cup0 into cup1 there are 4 structures, 12 choices
+    assert len(possible_choices(state(XY, {"cup0": "cup1"}))) == 12
+    # with_criteria fills the chance too
+    a = with_criteria(act01, s0, "left", (0.4, -0.1), -1.0)
+    assert a.chance == ch and a.criteria["size"]
+
+
+def test_lift_and_its_interval():
+    """Lift = fits / summed chance, with a bootstrap interval over episodes that narrows with
+    more episodes and contains the value."""
+    from seriate.analysis import lift
+
+    rows = [{"acts": 4, "proximity": 2, "chance_proximity": 2.0, "contiguity": 4, "chance_contiguity": 3.2,
+             "size": 4, "chance_size": 1.0} for _ in range(10)]
+    rows += [{"acts": 4, "proximity": 1, "chance_proximity": 2.0, "contiguity": 3, "chance_contiguity": 3.2,
+              "size": 2, "chance_size": 1.0} for _ in range(10)]
+    out = lift(rows)
+    assert out["size"].lift == pytest.approx(60 / 20)
+    assert out["proximity"].lift == pytest.approx(30 / 40)
+    for c in ("proximity", "contiguity", "size"):
+        assert out[c].lo <= out[c].lift <= out[c].hi
+    assert out["size"].lo > out["contiguity"].hi  # size clearly above contiguity here
+    wide = lift(rows[:2] + rows[10:12])
+    assert wide["size"].hi - wide["size"].lo > out["size"].hi - out["size"].lo
+    assert lift([])["size"].acts == 0

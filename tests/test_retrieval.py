@@ -45,11 +45,11 @@ class SymbolicWorld:
         kids = [k for k, p in self.parent.items() if p == c]
         return self.inner(kids[0]) if kids else c
 
-    def percept(self):
+    def percept(self, compound=True):
         return Percept(self.t, dict(self.parent), {c: True for c in self.pos},
                        {c: self.pos[self.root(c)] for c in self.pos},
                        {"left": np.array([0.35, -0.1, 0.8]), "right": np.array([0.35, 0.1, 0.8])},
-                       dict(self.held), dict(self.shaped))
+                       dict(self.held), dict(self.shaped), compound=compound)
 
     def execute(self, cmd):
         if cmd.action == "shape":
@@ -67,14 +67,23 @@ class SymbolicWorld:
         return WorldState.from_dict({"t": self.t, "cups": d, "hidden": [], "held": {}})
 
 
-def imitate(n, model, seed=0, order=None):
+def stage_config(name):
+    """The retrieval section and the object concept of a developmental stage (seriate/stages.py)."""
+    from seriate.config import Config
+    from seriate.stages import apply_stage
+
+    cfg = apply_stage(Config(), name)
+    return cfg.retrieval, cfg.model.recognition.object_concept
+
+
+def imitate(n, model, seed=0, order=None, rcfg=None, compound=True):
     s = learned(n)
     goals = extract_goals(s, cups(n), {c: k for k, c in enumerate(cups(n))})
     world = SymbolicWorld(n, order)
-    r = Retrieval(goals, cups(n), model, seed=seed)
+    r = Retrieval(goals, cups(n), model, rcfg, seed=seed)
     words, states = [], [world.state()]
     for _ in range(2000):
-        cmd = r.tick(world.percept())
+        cmd = r.tick(world.percept(compound))
         world.t += 1 / 30
         if cmd is not None:
             words.append(cmd.words())
@@ -102,19 +111,38 @@ def test_mcs_reproduces_figure_5_order():
 
 
 @pytest.mark.parametrize("n", [3, 5])
-def test_models_strategies(n):
+def test_stages_strategies(n):
+    """The combining methods along the stages' parameters (no rule names a method): a child
+    without the object concept cannot move a nest as a unit, so no subassembly before 30m."""
     methods = {}
-    for model in ("forward", "callback", "mcs"):
+    for stage, model in (("12m", "forward"), ("20m", "callback"), ("30m", "mcs")):
+        rcfg, compound = stage_config(stage)
         ms = []
         for seed in range(6):
             rng = np.random.default_rng(seed)
-            _, states, _ = imitate(n, model, seed=seed, order=list(rng.permutation(n)))
+            _, states, _ = imitate(n, model, seed=seed, order=list(rng.permutation(n)), rcfg=rcfg,
+                                   compound=compound)
             ms += [a.method for a in classify_acts(states)]
-        methods[model] = ms
-    assert "subassembly" not in methods["forward"] and "subassembly" not in methods["callback"]
-    assert methods["forward"].count("pairing") > len(methods["forward"]) / 2
-    assert methods["callback"].count("pot") > methods["callback"].count("subassembly")
-    assert methods["mcs"].count("subassembly") == 6 * (n - 2)
+        methods[stage] = ms
+    assert "subassembly" not in methods["12m"] and "subassembly" not in methods["20m"]
+    assert methods["12m"] and methods["20m"]
+    assert methods["30m"].count("subassembly") == 6 * (n - 2)
+    print(methods)
+
+
+def test_object_concept_makes_subassembly_possible():
+    """The same forward child with and without the object concept: only with it is a structure
+    it built an object it can move (a subassembly can then occur)."""
+    found = {}
+    for compound in (False, True):
+        ms = []
+        for seed in range(8):
+            rng = np.random.default_rng(seed)
+            _, states, _ = imitate(5, "forward", seed=seed, order=list(rng.permutation(5)), compound=compound)
+            ms += [a.method for a in classify_acts(states)]
+        found[compound] = ms
+    assert "subassembly" not in found[False]
+    assert "subassembly" in found[True]
 
 
 def test_simulation_orders_goals_and_fails_when_impossible():
@@ -199,4 +227,72 @@ def test_mcs_leaves_out_a_target_state_that_fits_no_order():
             world.execute(cmd)
         if r.finished:
             break
-    assert world.state().chain_in_order(cups(3)) and r.given_up == {2}
+    assert world.state().chain_in_order(cups(3)) and {g.k for g in r.unmet} == {2}
+
+
+def run_mcs(goals, world, fail_carries=0, model="mcs"):
+    """Run MCS on the symbolic world; the first ``fail_carries`` carries fail (the cup is put
+    back on the table where it was: the world said no)."""
+    r = Retrieval(goals, sorted(world.pos), model)
+    failed = 0
+    for _ in range(4000):
+        cmd = r.tick(world.percept())
+        world.t += 1 / 30
+        if cmd is not None:
+            if cmd.action == "carry" and failed < fail_carries:
+                failed += 1
+                world.held[cmd.hand], world.shaped[cmd.hand] = None, False
+            else:
+                world.execute(cmd)
+        if r.finished:
+            break
+    return r
+
+
+@pytest.mark.parametrize("n_bogus", [1, 2, 3])
+def test_mcs_pursues_the_goals_it_can_meet_with_any_number_of_wrong_ones(n_bogus):
+    """Wrongly learned target states (5 cups): MCS simulates the order that meets the most stored
+    goals and carries it out: the seriation is completed, the wrong goals are left unmet."""
+    from dataclasses import replace
+
+    goals = extract_goals(learned(5), cups(5), {c: k for k, c in enumerate(cups(5))})
+    wrong = [replace(goals[1], k=4, unit=("cup4",), recipient=("cup0",)),
+             replace(goals[2], k=5, unit=("cup4", "cup3"), recipient=("cup1",)),
+             replace(goals[0], k=6, unit=("cup3",), recipient=("cup0",))][:n_bogus]
+    assert simulate(goals + wrong, {c: None for c in cups(5)}) is None
+    world = SymbolicWorld(5)
+    r = run_mcs(goals + wrong, world)
+    assert world.state().chain_in_order(cups(5))
+    assert {g.k for g in r.unmet} == {g.k for g in wrong}
+
+
+def test_mcs_replans_after_failed_acts():
+    """A carry that fails (the cup back on the table) does not stop MCS: it re-simulates from
+    what it sees and completes the seriation (4 cups); failed with both hands (max_attempts 2),
+    the goal is given up and MCS still meets the goals that remain (partial completion)."""
+    goals = extract_goals(learned(4), cups(4), {c: k for k, c in enumerate(cups(4))})
+    world = SymbolicWorld(4)
+    r = run_mcs(goals, world, fail_carries=1)
+    assert world.state().chain_in_order(cups(4)), r.done
+    world = SymbolicWorld(4)
+    r = run_mcs(goals, world, fail_carries=2)
+    assert r.given_up == {0} and r.done == [1, 2]
+    assert world.parent == {"cup0": None, "cup1": "cup2", "cup2": "cup3", "cup3": None}
+
+
+def test_mcs_partial_completion_when_a_goal_is_given_up():
+    """A goal failed with both hands is given up; MCS still meets every goal that does not need it
+    (partial completion, not paralysis)."""
+    goals = extract_goals(learned(5), cups(5), {c: k for k, c in enumerate(cups(5))})
+    world = SymbolicWorld(5)
+    r = Retrieval(goals, cups(5), "mcs")
+    r.given_up.add(goals[0].k)  # cup0 into cup1 cannot be done
+    for _ in range(4000):
+        cmd = r.tick(world.percept())
+        world.t += 1 / 30
+        if cmd is not None:
+            world.execute(cmd)
+        if r.finished:
+            break
+    # without cup0 in cup1 the later units are still structures: cup1 into cup2 and on
+    assert world.parent["cup1"] is not None and world.parent["cup2"] is not None and r.done

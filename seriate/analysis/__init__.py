@@ -6,10 +6,11 @@ by the criteria it fits: proximity, contiguity, size. ``summarise`` counts them 
 """
 
 from .acts import CombiningAct, classify_act, classify_acts, combining_acts
+from .chance import Lift, choice_chance, lift, lift_of_acts, possible_choices
 from .criteria import Criteria, choice_criteria, with_criteria
 from .summary import METHODS, CRITERIA, EpisodeCounts, summarise
 
 __all__ = [
-    "CombiningAct", "Criteria", "EpisodeCounts", "METHODS", "CRITERIA", "choice_criteria",
+    "CombiningAct", "Criteria", "Lift", "choice_chance", "lift", "lift_of_acts", "possible_choices", "EpisodeCounts", "METHODS", "CRITERIA", "choice_criteria",
     "classify_act", "classify_acts", "combining_acts", "summarise", "with_criteria",
 ]

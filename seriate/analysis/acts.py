@@ -33,6 +33,7 @@ class CombiningAct:
     relation: str  # "inside" or "on"
     recipient_tree: tuple[str, ...]  # the recipient's whole structure before the act (root first)
     criteria: dict = field(default_factory=dict)  # criterion name -> bool (filled by criteria.py)
+    chance: dict = field(default_factory=dict)  # criterion name -> share of the possible choices (chance.py)
 
     @property
     def target(self) -> str:

@@ -92,7 +92,11 @@ def choice_criteria(before, act: CombiningAct, hand: str, hand_xy, left_sign: fl
 
 def with_criteria(act: CombiningAct, before, hand: str, hand_xy, left_sign: float,
                   midline_y: float = 0.0) -> CombiningAct:
-    """``act`` with its ``criteria`` filled in."""
+    """``act`` with its ``criteria`` filled in, and the ``chance`` of each (the share of the choices
+    possible in ``before`` that fit it: ``chance.py``)."""
     from dataclasses import replace
 
-    return replace(act, criteria=choice_criteria(before, act, hand, hand_xy, left_sign, midline_y).as_dict())
+    from .chance import choice_chance
+
+    return replace(act, criteria=choice_criteria(before, act, hand, hand_xy, left_sign, midline_y).as_dict(),
+                   chance=choice_chance(before, act, hand, hand_xy, left_sign, midline_y))

@@ -19,7 +19,15 @@ class RetrievalConfig:
     """Eqs. 16, 17: activity during retrieval and satisfaction of precedence constraints."""
 
     model: str = param("mcs", choices=MODELS, doc="retrieval model (section 7); mcs completes the task")
-    tau: float = param(0.9, lo=0.0, hi=1.0, hi_open=True, doc="memory decay tau_ii of a CA per retrieval tick, eq. 16")
+    tau: float = param(
+        0.9, lo=0.0, hi=1.0, hi_open=True,
+        doc="memory decay tau_ii of a CA per retrieval tick (time constant -tick / ln tau: 0.95 s), eq. 16",
+    )
+    tick: float = param(0.1, lo=0.001, hi=1.0, unit="s", doc="the retrieval network's update step (eq. 16)")
+    nest_wait: float = param(
+        1.0, lo=0.0, hi=30.0, unit="s",
+        doc="after a carry, the time within which its target state must be perceived (else the act failed)",
+    )
     theta_p: float = param(0.8, lo=0.0, hi=1.0, doc="precedence satisfaction threshold theta_p, eq. 17")
     theta_w: float = param(
         0.05, lo=0.0, hi=1.0,
@@ -36,8 +44,34 @@ class RetrievalConfig:
         0.15, lo=0.0, hi=10.0,
         doc="spread of the retrieval strength of stored target states (call-back model), per unit strength",
     )
-    idle_ticks: int = param(30, lo=1, hi=10000, doc="retrieval ticks without an achievable goal before the child stops")
+    idle_time: float = param(3.0, lo=0.0, hi=600.0, unit="s",
+                             doc="time without an achievable goal before the child stops")
     max_attempts: int = param(2, lo=1, hi=10, doc="attempts at one goal before it is given up")
+    # -- which cups: the goal's feature constraints and the external constraints of 6.1 and 7
+    theta_recall: float = param(
+        0.0, lo=0.0, hi=1.0,
+        doc="mnemonic capacity: a stored target state whose CA activity at the end of the demonstration "
+            "(eq. 14) is below this is silent and cannot be retrieved by the forward and call-back models "
+            "(the MCS higher level stores target states)",
+    )
+    size_concept: float = param(
+        1.0, lo=0.0, hi=1.0,
+        doc="share of a goal's feature constraints that binds the cups it was learned on (their size, "
+            "colour, shape: 6.2 'the size concept'); the rest binds only the number of cups of its target state",
+    )
+    w_goal: float = param(20.0, lo=0.0, hi=100.0, doc="weight of the goal's feature satisfaction in the choice of cups")
+    w_saliency: float = param(1.0, lo=0.0, hi=100.0, doc="weight of the target cup's saliency V^SA (eqs. 4-9)")
+    effort_scale: float = param(
+        0.1, lo=0.001, hi=10.0, unit="m",
+        doc="least effort: the choice loses 1 per this much reach (hand to cup) plus carry (cup to recipient)",
+    )
+    w_contiguity: float = param(
+        1.0, lo=0.0, hi=100.0, doc="contiguity: cost of each nearer free cup the reach or the carry passes",
+    )
+    corridor: float = param(
+        0.05, lo=0.0, hi=0.5, unit="m", doc="a free cup within this of a reach or carry path is passed",
+    )
+    choice_noise: float = param(0.3, lo=0.0, hi=10.0, doc="spread of the retrieval noise on each choice's score")
 
 
 @dataclass

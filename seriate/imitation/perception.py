@@ -40,7 +40,7 @@ OVERLAP = 0.8  # share of the larger cup's radius within which two cups' centres
 ON_HEIGHT = 0.02  # [m] a cup this much higher than an overlapping one stands on it
 WHOLE = 0.9  # a cup seen with at least this share of its largest apparent radius is seen whole
 MOVED = 0.01  # [m] a cup seen whole this far from where it stood has moved
-HISTORY = 30  # frames of a standing cup whose median centre places it
+HISTORY = 3.0  # [s] of frames of a standing cup whose median centre places it (30 frames at 10 Hz)
 _SIG_ROWS = (COLOUR, SIZE, SHAPE)
 
 
@@ -115,7 +115,7 @@ class Perception:
         self.last_shape: dict[str, tuple[float, float]] = {}  # learned id -> radius, height [m] seen whole
         self.full_radius: dict[str, float] = {}  # learned id -> largest apparent radius [m]
         self.whole_seen: dict[str, np.ndarray] = {}  # learned id -> centre [m] when last seen whole
-        self.history: dict[str, list] = {}  # learned id -> centres seen whole since it last moved
+        self.history: dict[str, list] = {}  # learned id -> (t, centre) seen whole since it last moved
         self.known_parent: dict[str, str | None] = {}  # learned id -> container, as last known
 
     def _below(self, inner: str, outer: str) -> bool:
@@ -168,11 +168,12 @@ class Perception:
                     self.last_shape[lid] = (float(g.radius[i]), float(g.height[i]))
                     pos = np.asarray(frame.positions[i], float).copy()
                     hist = self.history.setdefault(lid, [])
-                    if hist and np.linalg.norm(pos - np.median(hist, axis=0)) > MOVED:
+                    if hist and np.linalg.norm(pos - np.median([p for _, p in hist], axis=0)) > MOVED:
                         hist.clear()  # it moved: a new place
-                    hist.append(pos)
-                    del hist[:-HISTORY]
-                    self.whole_seen[lid] = np.median(hist, axis=0)
+                    hist.append((float(frame.t), pos))
+                    while hist and hist[0][0] <= frame.t - HISTORY:
+                        hist.pop(0)
+                    self.whole_seen[lid] = np.median([p for _, p in hist], axis=0)
 
     def _narrow(self, i: int) -> float:
         """Half the smaller horizontal extent of object i as seen now [m] (cut by an occluder,
@@ -263,7 +264,7 @@ class Perception:
                    else self.last_seen.get(c, np.full(3, np.nan))) for c, i in idx.items()}
         sal = {c: float(self.saliency[i]) for c, i in idx.items()}
         self.last_percept = Percept(t, parent, vis, pos, {s: np.asarray(p, float) for s, p in hands.items()},
-                                    dict(held), dict(shaped), sal)
+                                    dict(held), dict(shaped), sal, self.cfg.recognition.object_concept)
         return self.last_percept
 
 

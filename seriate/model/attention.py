@@ -30,7 +30,7 @@ import numpy as np
 
 from ..configbase import validate
 from .config import AttentionConfig
-from .units import COLOUR, MOTION, F, F_mem
+from .units import COLOUR, MOTION, Clock, F, F_mem
 from .weights import SaliencyWeights
 
 if TYPE_CHECKING:
@@ -88,16 +88,18 @@ class Attention:
         self.focus = NO_FOCUS
         self.dwell = np.zeros(n_objects)  # [s] time each unit has held the focus (for t0, eq. 8)
         self._t_prev = np.nan  # [s]
+        self.clock = Clock(cfg.tick)
 
     def argument(self, V_C: np.ndarray, V_T: np.ndarray) -> np.ndarray:
         """The weighted sum of eq. 4 (before the sigmoid and without inhibition)."""
-        return self.w.w_T * V_T + V_C @ np.array([self.w.w_colour, self.w.w_motion])
+        # joint attention scales the weight of gaze following (a developmental parameter)
+        return self.cfg.joint_attention * self.w.w_T * V_T + V_C @ np.array([self.w.w_colour, self.w.w_motion])
 
     def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None) -> AttentionState:
         """Advance one tick. ``top_down`` (n,) adds further V^T cues (the call-back of 5.4.1)."""
         V_C = contrast_units(frame, self.cfg.skin_contrast)
         V_T = np.zeros(len(frame.object_ids))
-        g = gaze_target(frame, self.cfg.gaze_cone)
+        g = gaze_target(frame, self.cfg.gaze_cone) if self.cfg.caretaker_gaze else NO_FOCUS
         if g != NO_FOCUS:
             V_T[g] = 1.0
         if top_down is not None:
@@ -107,17 +109,22 @@ class Attention:
         V_SA_O = np.zeros(len(frame.object_ids))
         dt = frame.t - self._t_prev if np.isfinite(self._t_prev) else 0.0  # [s]
         self._t_prev = frame.t
-        self.dwell *= self.cfg.tau_inhibition
+        n = self.clock.steps(frame.t)  # model ticks this frame covers (decays per tick, eq. 7)
+        tau = self.cfg.tau_inhibition
+        self.dwell *= tau ** n
         impulse = np.zeros(len(frame.object_ids))
         self.focus = NO_FOCUS
         if visible.any():
             winner = int(np.argmax(V_SA))  # eq. 6
             V_SA_O[winner] = 1.0
             self.focus = winner
-            self.dwell[winner] = self.dwell[winner] / self.cfg.tau_inhibition + dt if self.cfg.tau_inhibition > 0 else dt
+            self.dwell[winner] = self.dwell[winner] / tau ** n + dt if tau > 0 else dt  # the winner's dwell does not decay
             if self.dwell[winner] >= self.cfg.hold_time * V_SA[winner]:  # t = t0: H(t - t0) = 1, eq. 8
                 impulse[winner] = V_SA[winner]
                 self.dwell[winner] = 0.0
-        self.V_I = F_mem(impulse + self.cfg.tau_inhibition * self.V_I)  # eq. 7
+        if impulse.any():  # H(t - t0) = 1 at t0: the frame's first tick
+            n = max(n, 1)
+        for k in range(n):
+            self.V_I = F_mem((impulse if k == 0 else 0.0) + tau * self.V_I)  # eq. 7
         return AttentionState(frame.t, V_C, V_T, V_SA, V_SA_O, self.V_I.copy(), self.focus)
 

@@ -1,7 +1,10 @@
 """Parameters of the neural model, named as in the paper (owner: model).
 
-Every time constant is per model tick (one ``FeatureFrame``); ``tau`` values are the decay rates
-tau_ii of the paper, in [0, 1). Thresholds are in [0, 1], learning rates eta > 0.
+The units update on the model's own clock (``seriate.model.units.Clock``), not per camera frame:
+``tau`` values are the decay rates tau_ii of the paper per model tick of ``tick`` seconds
+(``attention.tick``, ``assemblies.tick``: 1/30 s), in [0, 1): a time constant of
+-tick / ln(tau) seconds (0.99 per 1/30 s: 3.3 s), whatever the camera's frame rate. Learning rates
+are per model tick too. Thresholds are in [0, 1], learning rates eta > 0.
 """
 
 from __future__ import annotations
@@ -17,7 +20,11 @@ class AttentionConfig:
     """Section 5.1: contrast, saliency, winner-take-all and inhibition of return (eqs. 3-9)."""
 
     tau_inhibition: float = param(
-        0.93, lo=0.0, hi=1.0, hi_open=True, doc="tau_ii of the inhibitory units, per tick, eq. 7"
+        0.93, lo=0.0, hi=1.0, hi_open=True,
+        doc="tau_ii of the inhibitory units per model tick (time constant -tick / ln tau: 0.46 s), eq. 7",
+    )
+    tick: float = param(
+        1 / 30, lo=0.001, hi=1.0, unit="s", doc="the attention layer's update step (its clock, not the camera's)",
     )
     hold_time: float = param(
         0.6, lo=0.0, lo_open=True, hi=10.0, unit="s",
@@ -30,6 +37,14 @@ class AttentionConfig:
     gaze_cone: float = param(
         12.0, lo=0.0, lo_open=True, hi=90.0, unit="deg",
         doc="half-angle around the caretaker's gaze ray within which an object can be its target (eq. 5)",
+    )
+    joint_attention: float = param(
+        1.0, lo=0.0, hi=1.0,
+        doc="joint attention: share of the gaze-following weight w^T the child uses (eq. 4; 0: it does "
+            "not follow the caretaker's gaze)",
+    )
+    caretaker_gaze: bool = param(
+        True, doc="whether the caretaker's gaze is there to follow (false: no gaze ray reaches eq. 5)",
     )
 
 
@@ -110,6 +125,11 @@ class RecognitionConfig:
         1.2, lo=0.0, hi=10.0, unit="s",
         doc="an event not seen by the focus this long after its onset is lost",
     )
+    object_concept: bool = param(
+        True,
+        doc="object concept: a structure of cups (a nest, a tower) is perceived, recognised and grasped "
+            "as one object (an OR unit over the compound); without it only a cup standing alone is an object",
+    )
 
     def check(self) -> None:
         for name in ("event_window", "contact_window"):
@@ -124,7 +144,14 @@ class AssemblyConfig:
 
     eta: float = param(0.001, lo=0.0, lo_open=True, hi=1.0, doc="learning rate of precedence links (sec. 5.4)")
     eta_CA: float = param(0.01, lo=0.0, lo_open=True, hi=1.0, doc="learning rate of the CA feature weights, eq. 13")
-    tau: float = param(0.99, lo=0.0, hi=1.0, hi_open=True, doc="memory decay tau_ii of cell assemblies, per tick, eq. 14")
+    tau: float = param(
+        0.99, lo=0.0, hi=1.0, hi_open=True,
+        doc="memory decay tau_ii of cell assemblies per model tick (time constant -tick / ln tau: 3.3 s), eq. 14",
+    )
+    tick: float = param(
+        1 / 30, lo=0.001, hi=1.0, unit="s",
+        doc="the cell assemblies' update step (eqs. 13, 14 and precedence learning run on this clock)",
+    )
     theta_s: float = param(0.85, lo=0.0, hi=1.0, doc="feature satisfaction threshold, eq. 15")
     theta_active: float = param(0.01, lo=0.0, hi=1.0, doc="a CA is active above this activity, silent below")
     location_radius: float = param(

@@ -40,6 +40,7 @@ from .errors import StreamError
 from .recognition import (EV_CONTACT, EV_DISAPPEAR, EV_SEPARATION, EV_STACK, F_MOTION, F_ROTATION,
                           OUTSIDE, ObjectRecognition, Recognition)
 from .structure import LearnedStructure, Trace
+from .units import Clock
 from .weights import SaliencyWeights, solve_weights
 
 if TYPE_CHECKING:
@@ -84,6 +85,9 @@ class Observer:
         self.attention = Attention(cfg.attention, self.weights, n)
         self.recognition = ObjectRecognition(cfg.recognition, self.kinds)
         self.assemblies = CellAssemblies(cfg.assemblies, n)
+        self.clock = Clock(cfg.assemblies.tick)
+        self.snap_position: list[np.ndarray] = []  # per CA: (n, 3) positions when it was made
+        self.snap_inside: list[np.ndarray] = []  # per CA: (n,) container of each object (OUTSIDE: none)
         self.seen = np.zeros(n, bool)
         self.pending_t = np.full(n, -np.inf)  # [s] onset of each object's pending event
         self.pending_cause = np.zeros(n, np.int64)
@@ -118,7 +122,8 @@ class Observer:
         self._register_events(rec, frame.t)
         if in_focus.any():
             self._consume(rec, in_focus, frame.t, drive)
-        ca.update(rec.V_F, rec.dV_F)
+        for _ in range(self.clock.steps(frame.t)):  # eqs. 13, 14, precedence on the model's clock
+            ca.update(rec.V_F, rec.dV_F)
         if self.record:
             tr = self.trace
             tr.t.append(frame.t)
@@ -138,6 +143,7 @@ class Observer:
                 continue
             self.seen[mem] = True
             self.assemblies.add(mem, drive, rec.w_OR, self._centre(rec, mem), "visible", t, visible=True)
+            self._snapshot(rec)
         self.seen |= rec.net != OUTSIDE
 
     def _centre(self, rec: Recognition, mem: np.ndarray) -> np.ndarray:
@@ -192,6 +198,13 @@ class Observer:
             if not structural and self.assemblies.made_since_structure(mem, kind, centre):
                 continue  # one CA per kind of feature event and place between changes of the subnetwork
             self.assemblies.add(mem, drive, rec.w_OR, centre, kind, t)
+            self._snapshot(rec)
+
+    def _snapshot(self, rec: Recognition) -> None:
+        """What the new CA copied of its location (a copy of the information there, 5): each
+        object's seen position and the cup it is nested in (its container)."""
+        self.snap_position.append(np.asarray(rec.position, float).copy())
+        self.snap_inside.append(np.asarray(rec.inside, int).copy())
 
     def structure(self) -> LearnedStructure:
         ca = self.assemblies
@@ -206,6 +219,8 @@ class Observer:
             W_P=ca.W_P[:m, :m].copy(),
             V=ca.V[:m].copy(),
             weights=self.weights,
+            member_position=np.array(self.snap_position[:m], float).reshape(m, len(self.object_ids), 3),
+            container=np.array(self.snap_inside[:m], int).reshape(m, len(self.object_ids)),
             trace=self.trace.arrays() if self.record else {},
         )
 

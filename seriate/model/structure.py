@@ -52,6 +52,11 @@ class LearnedStructure:
     V: np.ndarray  # (m,) final activities
     weights: SaliencyWeights | None = None
     trace: dict[str, np.ndarray] = field(default_factory=dict)
+    # what each CA copied of its location when it was made (6.2: a CA is grounded in the
+    # recognition network of the objects there): (m, n, 3) positions [m], (m, n) container index
+    # of each nested object (-1: none). Empty when not known (an older record).
+    member_position: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    container: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), int))
 
     def __len__(self) -> int:
         return len(self.kinds)

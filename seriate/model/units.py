@@ -33,3 +33,29 @@ def H_threshold(x: np.ndarray, y: float) -> np.ndarray:
     """The Heaviside of eq. 15: x where x > y, else 0."""
     x = np.asarray(x, dtype=float)
     return np.where(x > y, x, 0.0)
+
+
+class Clock:
+    """The model's own update step, independent of the camera's frame rate.
+
+    The paper's units are discrete in time (``tau V(t - 1)``: eqs. 7, 14, 16), so a decay per
+    tick means a different child at 15, 30 or 60 frames/s. Each layer therefore updates on its
+    own clock of ``tick`` seconds: a frame ``dt`` after the last one advances the layer by the
+    whole ticks of simulated time it covers (two at 15 Hz for a 1/30 s tick, one every other frame
+    at 60 Hz), the remainder carried to the next frame. The first frame is one tick.
+    """
+
+    def __init__(self, tick: float):
+        self.tick = float(tick)
+        self.t: float | None = None
+        self.debt = 0.0
+
+    def steps(self, t: float) -> int:
+        if self.t is None or not np.isfinite(self.t):
+            self.t = float(t)
+            return 1
+        self.debt += max(0.0, float(t) - self.t) / self.tick
+        self.t = float(t)
+        n = int(np.floor(self.debt + 1e-6))
+        self.debt = max(0.0, self.debt - n)
+        return n

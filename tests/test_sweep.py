@@ -255,10 +255,22 @@ def test_existing_scheduler_and_its_workers_code(tmp_path):
 
 # ------------------------------------------------------------------ results that survive anything
 def test_error_row_resume_and_changed_axis(tmp_path):
+    from distributed import Client
+
+    cluster = local_cluster(2)
+    try:
+        with Client(cluster) as client:
+            _error_row_resume_and_changed_axis(tmp_path, client)
+    finally:
+        cluster.close()
+
+
+def _error_row_resume_and_changed_axis(tmp_path, client):
+    """(on one cluster, the client handed to run_sweep)"""
     folder = tmp_path / "sweep"
     plan = _plan([("retrieval_model", ["forward", "mcs"])], seeds=[11, 12, 13])
     err = io.StringIO()
-    rows = run_sweep(plan, folder, Where(workers=2), nest_episode, stream=err)
+    rows = run_sweep(plan, folder, None, nest_episode, stream=err, client=client)
     assert len(rows) == 6 and "\r" not in err.getvalue() and "errors 2" in err.getvalue()
     bad = [r for r in rows if r["outcome"] == "exception"]
     assert [r["seed"] for r in bad] == ["13", "13"]
@@ -275,11 +287,11 @@ def test_error_row_resume_and_changed_axis(tmp_path):
     # the same sweep again: nothing runs
     err = io.StringIO()
     assert _rows_equal(run_sweep(plan, folder, Where(workers=1), nest_episode, stream=err), rows)
-    assert "resuming: 6 of 6 done" in err.getvalue() and "embedded Dask cluster" not in err.getvalue()
+    assert "resuming: 6 of 6 done" in err.getvalue() and "embedded Dask cluster" not in err.getvalue()  # none started
     # a value added to an axis: only its episodes run
     wider = _plan([("retrieval_model", ["forward", "mcs", "callback"])], seeds=[11, 12, 13])
     err = io.StringIO()
-    rows3 = run_sweep(wider, folder, Where(workers=1), nest_episode, stream=err)
+    rows3 = run_sweep(wider, folder, None, nest_episode, stream=err, client=client)
     assert "resuming: 6 of 9 done" in err.getvalue() and "3/3" in err.getvalue()
     assert len(rows3) == 9 and {p.name: p.stat().st_mtime_ns for p in (folder / RESULTS_DIR).iterdir()
                                 if p.name in files} == files
@@ -287,7 +299,7 @@ def test_error_row_resume_and_changed_axis(tmp_path):
     victim = folder / RESULTS_DIR / f"{wider.episodes[0].key}.json"
     victim.write_text('{"key": "abc", "ro')
     err = io.StringIO()
-    run_sweep(wider, folder, Where(workers=1), nest_episode, stream=err)
+    run_sweep(wider, folder, None, nest_episode, stream=err, client=client)
     assert "resuming: 8 of 9 done" in err.getvalue() and json.loads(victim.read_text())["outcome"] == "ok"
 
 

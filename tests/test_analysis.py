@@ -187,3 +187,21 @@ def test_lift_and_its_interval():
     wide = lift(rows[:2] + rows[10:12])
     assert wide["size"].hi - wide["size"].lo > out["size"].hi - out["size"].lo
     assert lift([])["size"].acts == 0
+
+
+def test_a_cup_lowered_over_a_structure_is_not_a_subassembly():
+    """cup4 carried over the nest cup2[cup1], which stays where it was: the nest ends inside cup4,
+    but the moved unit is cup4 alone (a pot over a structure), not the cups that did not move."""
+    s0 = state(XY, {"cup1": "cup2"})
+    xy1 = list(XY)
+    xy1[4] = XY[2]  # cup4 now where cup2 stands
+    s1 = state(xy1, {"cup1": "cup2", "cup2": "cup4"})
+    act = classify_act(s0, s1)
+    assert act.method == "pot" and act.unit == ("cup4",) and act.recipient == "cup2" and act.relation == "over"
+    # a tower inverted: cup4 on cup0, then lowered around it
+    t0 = state(XY, {"cup4": "cup0"}, {"cup4": "on"})
+    xy2 = list(XY)
+    xy2[4] = (XY[0][0] + 0.05, XY[0][1])
+    t1 = state(xy2, {"cup0": "cup4"})
+    a2 = classify_act(t0, t1)
+    assert a2.method != "subassembly" and a2.unit == ("cup4",)

@@ -101,7 +101,9 @@ def test_caretaker_alone_default_run_folder_and_gui_without_display(tmp_path, di
     (folder,) = (tmp_path / "runs").iterdir()
     s = json.loads((folder / "summary.json").read_text())
     assert s["child"] is None and s["outcome"]["matches"]
-    assert sorted(p.name for p in folder.iterdir()) == sorted(FILES + ("demo_motor_targets.json",))
+    from seriate.speech.narrator import UTTERANCES_FILE  # the caretaker narrates by default
+
+    assert sorted(p.name for p in folder.iterdir()) == sorted(FILES + ("demo_motor_targets.json", UTTERANCES_FILE))
     assert (folder / "motor_targets.json").read_bytes() == (folder / "demo_motor_targets.json").read_bytes()
 
 

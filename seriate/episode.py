@@ -86,6 +86,8 @@ class EpisodeResult:
     # read off the world state for the record only, never fed back to the child
     motor_targets: list = field(default_factory=list)
     watched: object = None  # Watched: the demonstration and what was learned (None: from a stream)
+    act_times: list = field(default_factory=list)  # [s] simulated time at the end of each of ``acts``
+    sentences: list = field(default_factory=list)  # speech.describer.ChildSentence: the child describes its acts
 
     @property
     def simulated_time(self) -> float:
@@ -168,14 +170,19 @@ class Watched:
     log: object = None  # world.log.DemoLog, when kept
     frames: int = 0  # FeatureFrames the child saw
     spoken: list = field(default_factory=list)  # speech.narrator.Spoken: the caretaker's utterances
+    lexicon: object = None  # words.WordLearner: the child's words after listening (``listen``)
+    cups_seen: tuple = ((), None)  # (cup ids, (n, 3, 3) their colour/size/shape units) as first seen whole
 
 
 def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = None, watch: bool = True,
-                keep_log: bool = False, gui: bool = False, tape=None) -> Watched:
+                keep_log: bool = False, gui: bool = False, tape=None, listen: bool = False,
+                words=None) -> Watched:
     """Phase 1: the caretaker demonstrates ``cfg.demo.strategy`` in a world from ``seed``; the
     child (``watch``) learns from the frames of its source. ``keep_log``: record the
     demonstration's DemoLog (docs/demo_log.md). ``tape``: a ``recording.Tape`` that gathers the
-    scene, the child's eye and attention at each of its frames (``seriate demo --rerun``)."""
+    scene, the child's eye and attention at each of its frames (``seriate demo --rerun``).
+    ``listen`` (with ``watch``): the child's word learner (``words``, a ``words.WordLearner`` to
+    continue, or a new one) hears the caretaker's narration over the frames it watched."""
     from .imitation.learning import ChildLearner
     from .vision import source_from_scene
     from .vision.stream import StreamRecorder
@@ -187,7 +194,7 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
     retrieval, _ = sections(cfg)
     world = dataclasses.replace(cfg.world, seed=seed)
     scene = build_scene(world, gui=gui)
-    learner, frames = None, [0]
+    learner, frames, kept = None, [0], []
     try:
         _timed(scene, "step", timings, "physics")
         log = DemoLog(scene) if keep_log else None
@@ -208,6 +215,8 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
                 if frame is None:
                     return
                 frames[0] += 1
+                if listen:
+                    kept.append(frame)
                 t0 = time.perf_counter()
                 learner.step(frame)
                 timings.model += time.perf_counter() - t0
@@ -229,6 +238,17 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
         demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step, log=log,
                                  on_event=narrator.on_event if narrator is not None else None)
         spoken = narrator.spoken if narrator is not None else []
+        lexicon, cups_seen = None, ((), None)
+        if listen and kept:  # the child hears the narration while it watches (seriate.words)
+            from .words.child import listen_and_watch
+            from .words.perception import word_units_of
+
+            t0 = time.perf_counter()
+            lexicon = listen_and_watch(kept, narrator.utterances() if narrator is not None else [], words, cfg.model)
+            timings.model += time.perf_counter() - t0
+            whole = next((f for f in kept if all(v for v, k in zip(f.visible, f.kinds) if k == "cup")), kept[0])
+            is_cup = np.array([k == "cup" for k in whole.kinds])
+            cups_seen = (tuple(o for o, c in zip(whole.object_ids, is_cup) if c), word_units_of(whole.units)[is_cup])
         learned = None
         if learner is not None:
             t0 = time.perf_counter()
@@ -242,7 +262,7 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
                 recorder.save(record_stream)
     finally:
         scene.close()
-    return Watched(learned, demo, xy, initial, log, frames[0], spoken)
+    return Watched(learned, demo, xy, initial, log, frames[0], spoken, lexicon, cups_seen)
 
 
 def attended_mask(source, image, focus: int):
@@ -362,6 +382,7 @@ def imitate(cfg, learned, model: str, seed: int, demo_xy: np.ndarray, rescramble
                 act = classify_act(before, after) if before is not None else None
                 if act is not None:
                     res.acts.append(with_criteria(act, before, cmd.hand, hand_xy, CHILD_LEFT_SIGN))
+                    res.act_times.append(float(after.t))
                     res.motor_targets.append({
                         "action": "carry", "target": act.target,
                         "target_xyz": [round(float(x), 6) for x in before.cups[act.target].position],
@@ -423,6 +444,11 @@ def run_episode(cfg, model: str | None = None, seed: int = 0, rescramble: bool =
         learned, xy = watched.learned, watched.xy
     res = imitate(cfg, learned, model, seed, xy, rescramble, timings, keep_frames, keep_images, gui, tape)
     res.watched = watched
+    if watched is not None and watched.lexicon is not None:  # the child says what it did (seriate.speech)
+        from .speech.describer import describe_acts
+
+        cups, V_E = watched.cups_seen
+        res.sentences = describe_acts(res.acts, res.act_times, watched.lexicon, list(cups), V_E, cfg.speech.known)
     res.demo_ok = bool(watched.demo.outcome.matches) if watched is not None else True
     res.demo_time = float(watched.demo.duration) if watched is not None else 0.0
     timings.total = time.perf_counter() - wall0
@@ -449,6 +475,7 @@ def child_record(res: EpisodeResult) -> dict:
         "acts": [{"method": a.method, "unit": list(a.unit), "recipient": a.recipient,
                   "relation": a.relation, "criteria": a.criteria} for a in res.acts],
         "counts": res.counts.as_row(),
+        "sentences": [c.to_dict() for c in res.sentences],
         "structure": res.structure_text(),
         "complete": res.complete,
         "same_structure_as_demonstration": (same_structure(res.final, demo.final)
@@ -484,6 +511,12 @@ def write_outputs(res: EpisodeResult, folder, figures: bool = True) -> list:
         }, indent=1) + "\n")
         out.append(folder / MOTOR_TARGETS_FILE)
         out[-1].write_text(json.dumps(res.motor_targets, indent=1) + "\n")
+        spoken = res.watched.spoken if res.watched is not None else []
+        if spoken or res.sentences or (res.watched is not None and res.watched.lexicon is not None):
+            from .speech.describer import TRANSCRIPT_FILE, transcript
+
+            out.append(folder / TRANSCRIPT_FILE)
+            out[-1].write_text(transcript(spoken, res.sentences, res.demo_time))
     except OSError as exc:
         raise SeriateError(f"cannot write {str(folder)!r}: {exc.strerror}") from None
     if figures:

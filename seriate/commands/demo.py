@@ -49,6 +49,9 @@ def add_arguments(parser) -> None:
                         help="the caretaker's demonstration alone (no child watching or imitating)")
     parser.add_argument("--no-speech", action="store_true",
                         help="the caretaker demonstrates in silence (default: it narrates, docs/speech.md)")
+    parser.add_argument("--child", default=None, metavar="FILE",
+                        help="the child's learned words: loaded before the episode if FILE exists, saved after "
+                             "(seriate words show --child FILE)")
     parser.add_argument("--source", default=None, choices=("camera", "ground_truth"),
                         help="the child's frames: its eye cameras (default) or the labelled ground truth")
     parser.add_argument("--solver", default=None, help=f"kinematic solver: dls or qp (default {ControlConfig().solver})")
@@ -107,7 +110,12 @@ def run(args) -> int:
     folder = _run_folder(args.out)
     timings = Timings()
     wall0 = time.perf_counter()
-    watched = demonstrate(cfg, cfg.world.seed, timings, watch=imitation, keep_log=True, gui=gui, tape=tape)
+    words = _load_child(args.child)
+    watched = demonstrate(cfg, cfg.world.seed, timings, watch=imitation, keep_log=True, gui=gui, tape=tape,
+                          listen=imitation, words=words)
+    if args.child and watched.lexicon is not None:
+        watched.lexicon.save(args.child)  # the child grows over several narrated episodes
+        print(f"child's words saved to {args.child}: {len(watched.lexicon.words)} word forms")
     timings.total = timings.demonstration = time.perf_counter() - wall0
     result = watched.demo
     _write_folder(folder, cfg, watched)  # the demonstration first: a failing imitation loses nothing
@@ -133,6 +141,22 @@ def run(args) -> int:
     print(f"run folder: {folder}")
     sys.stdout.flush()
     return 0 if o.matches else 1
+
+
+def _load_child(path):
+    """The child's word learner from ``--child FILE`` (None: a new child, or no --child)."""
+    if not path:
+        return None
+    if not Path(path).exists():
+        if not Path(path).parent.is_dir():
+            from ..errors import SeriateError
+
+            raise SeriateError(f"--child {path}: its folder {str(Path(path).parent)!r} does not exist")
+        return None
+    from ..words.config import WordsConfig
+    from ..words.learner import WordLearner
+
+    return WordLearner.load(path, WordsConfig())
 
 
 def _tape(args, imitation: bool):
@@ -226,3 +250,7 @@ def _print_child(res, cfg) -> None:
     verdict = "complete seriation" if res.complete else "not a complete seriation"
     print(f"child's structure: {res.structure_text()} ({verdict}; {res.imitation_time:.1f} s simulated)"
           + (f"; {res.error}" if res.error else ""))
+    for c in res.sentences:
+        print(f'  the child says: "{c.text()}" ({c.act}: {c.method}, calls for {c.calls_for}; said {c.structure})')
+    if res.watched is not None and res.watched.lexicon is not None and not res.sentences:
+        print("  the child says nothing: no word it has learned names a cup of its acts")

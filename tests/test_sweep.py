@@ -244,11 +244,12 @@ def test_existing_scheduler_and_its_workers_code(tmp_path):
                           stream=io.StringIO())
         assert [r["outcome"] for r in other] == ["exception"] * 2
         assert "is not the driver's" in other[0]["error"]
-        same = build_plan([("cups", [3])], "0-1", code=code_version())
+        with Client(cluster.scheduler_address) as c:  # still up; its worker's code version:
+            assert len(c.scheduler_info()["workers"]) == 1
+            theirs = c.submit(code_version, pure=False).result()  # (this tree may change under a test)
+        same = build_plan([("cups", [3])], "0-1", code=theirs)
         rows = run_sweep(same, tmp_path / "b", where, nest_episode, stream=io.StringIO())
         assert [r["outcome"] for r in rows] == ["ok"] * 2
-        with Client(cluster.scheduler_address) as c:  # still up
-            assert len(c.scheduler_info()["workers"]) == 1
     finally:
         cluster.close()
 

@@ -51,7 +51,7 @@ def _narrate_gazes(cfg: SpeechConfig, seed: int):
     scene = _fake_scene()
     nar = Narrator(cfg, scene, SimpleNamespace(moves=[]), seed)
     for k in range(20):
-        scene.time = 5.0 * k
+        scene.time = 10.0 * k  # apart enough that no utterance waits for the one before
         nar.on_event("gaze", scene, cup=f"cup{k % 4}", rest=True)
     return nar.spoken
 
@@ -59,7 +59,7 @@ def _narrate_gazes(cfg: SpeechConfig, seed: int):
 def test_utterances_follow_their_events_without_noise():
     spoken = _narrate_gazes(SpeechConfig(), 0)
     assert len(spoken) == 20
-    assert [s.utterance.t for s in spoken] == [s.event_t for s in spoken]  # 5 s apart: nothing queued
+    assert [s.utterance.t for s in spoken] == [s.event_t for s in spoken]  # 10 s apart: nothing queued
     assert {s.about for s in spoken} == {"look"}
 
 
@@ -110,3 +110,25 @@ def test_narration_leaves_the_physics_bit_identical(tmp_path):
     assert utt[0]["t"] < grasp["t"]  # the caretaker names the cup as it reaches for it
     from seriate.words.child import Utterance
     assert utterances_json([Utterance(1.0, ("a", "b"))]) == [{"t": 1.0, "words": ["a", "b"]}]
+
+
+def test_a_narrated_recording_carries_its_utterances_and_the_child_listens(tmp_path):
+    from seriate.episode import Timings, demonstrate
+    from seriate.vision.stream import load_stream, read_meta
+    from seriate.words.child import Utterance, listen_and_watch
+
+    cfg = load_config(None, {"world.n_cups": 2, "demo.strategy": "pairing", "camera.source": "ground_truth"})
+    path = tmp_path / "features.npz"
+    w = demonstrate(cfg, 5, Timings(), record_stream=str(path), listen=True)
+    meta = read_meta(path)["meta"]
+    assert meta["utterances"] == utterances_json(sorted((s.utterance for s in w.spoken), key=lambda u: u.t))
+    # the child of the episode heard the narration: every word form said while it watched
+    frames = load_stream(path)
+    heard_in_time = {x for s in w.spoken if s.utterance.t <= frames[-1].t for x in s.utterance.words}
+    assert heard_in_time and heard_in_time <= set(w.lexicon.words)
+    assert w.lexicon.A.max() > 0 and w.cups_seen[0] == ("cup0", "cup1") and w.cups_seen[1].shape == (2, 3, 3)
+    # the same recording and utterances teach a new child the same associations (seriate words learn)
+    again = listen_and_watch(frames, [Utterance(u["t"], tuple(u["words"])) for u in meta["utterances"]])
+    assert set(again.words) == set(w.lexicon.words) and again.object_ids == w.lexicon.object_ids
+    order = [again.words.index(x) for x in w.lexicon.words]  # words met at the same instant may swap
+    assert np.allclose(again.A[:, order], w.lexicon.A, atol=2e-3)

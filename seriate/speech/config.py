@@ -13,8 +13,9 @@ class SpeechConfig:
 
     enabled: bool = param(True, doc="the caretaker narrates its demonstration (seriate demo --no-speech: silent)")
     word_time: float = param(
-        0.4, lo=0.05, hi=5.0, unit="s",
-        doc="the caretaker's speaking rate, time per word form (150 words/min; an utterance starts after the last ends)",
+        0.6, lo=0.05, hi=5.0, unit="s",
+        doc="the caretaker's time per word form (= words.word_duration, the pace the child hears words at; "
+            "an utterance starts after the last ends)",
     )
     noise: float = param(
         0.0, lo=0.0, hi=1.0,

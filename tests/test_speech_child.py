@@ -65,3 +65,16 @@ def test_a_word_it_has_not_learned_it_cannot_say():
     text = transcript([], [], 4.0)
     assert "in silence" in text and "said nothing" in text
     assert "child: put red in yellow" in transcript([], said(learner()), 4.0)
+
+
+def test_a_bad_child_file_is_one_line_and_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "child.json"
+    bad.write_text("{not json")
+    for child, why in ((bad, "is not a readable JSON child"), (tmp_path / "no" / "c.json", "does not exist")):
+        r = subprocess.run([sys.executable, "-m", "seriate", "demo", "--cups", "2", "--child", str(child),
+                            "--out", str(tmp_path / "run")], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and why in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert not (tmp_path / "run").exists()  # nothing ran

@@ -18,6 +18,7 @@ V_E = np.zeros((4, 3, 3))  # no feature lift in these learners: the OR associati
 
 def learner(words=STRUCTURE_WORDS + COLOURS, bound=COLOURS, strength=0.5):
     L = WordLearner(WordsConfig(), tuple(CUPS), 1, tuple(words))
+    L._m[0] = 1.0  # [s] each word heard while the child attended something
     for w in bound:
         L.A[0, L.words.index(w), COLOURS.index(w)] = strength
     for w in ("the", "cup"):  # heard with every cup alike: they set none apart
@@ -33,6 +34,11 @@ ACTS = [  # a pairing, a pot onto it, then that structure moved as a unit (a sub
 ]
 
 
+def _unheard(L, word):
+    L._m[0, L.words.index(word)] = 0.0
+    return L
+
+
 def said(L, acts=ACTS, margin=0.02):
     return describe_acts(acts, [1.0, 2.0, 3.0], L, CUPS, V_E, margin)
 
@@ -42,6 +48,11 @@ def test_names_come_from_the_learned_bindings_only():
     assert cup_names(learner(bound=["red"]), CUPS, V_E, 0.02) == {"cup0": "red"}
     assert cup_names(learner(strength=0.01), CUPS, V_E, 0.02) == {}  # below speech.known
     assert cup_names(None, CUPS, V_E, 0.02) == {}
+    L = learner(bound=[])
+    L.A[0, L.words.index("put"), 1] = 0.5  # "put" bound to a cup: a structure word, never a name
+    assert cup_names(L, CUPS, V_E, 0.02) == {"cup1": "put"}
+    assert said(L) == []
+    assert said(_unheard(learner(), "and"))[1].text() == "put yellow green in blue"
 
 
 def test_each_act_in_the_structure_its_method_calls_for():

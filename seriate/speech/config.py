@@ -13,8 +13,8 @@ class SpeechConfig:
 
     enabled: bool = param(True, doc="the caretaker narrates its demonstration (seriate demo --no-speech: silent)")
     word_time: float = param(
-        0.6, lo=0.05, hi=5.0, unit="s",
-        doc="the caretaker's time per word form (= words.word_duration, the pace the child hears words at; "
+        0.3, lo=0.05, hi=5.0, unit="s",
+        doc="the caretaker's time per word form (200 words/min, so that a move's sentences fit its ~5 s; "
             "an utterance starts after the last ends)",
     )
     noise: float = param(

@@ -13,9 +13,10 @@ What it can say is what its word learner (``seriate.words``) holds, nothing else
   OR association plus feature match, the top-down cue of a heard word) exceeds its response on
   every other cup of the table by at least ``speech.known``; per cup, the word with the largest
   such margin. A cup no learned word picks out is left unnamed (its slot is left out);
-- a **structure word** ("put", "in", "and", "with", "it") is said only if the child has heard it
-  (it is one of the learner's word forms); the learner binds such words to nothing in particular,
-  and the child uses them where the caretaker did;
+- a **structure word** ("put", "in", "and", "with", "it": ``FRAME_WORDS``) is said only if the
+  child has heard it (while attending something: co-activity > 0), in its place in the frame,
+  and never as a cup's name (heard with every move, "put" can otherwise bind to the moving cup
+  more than to the others and win a cup's slot: "put put with small in it");
 - no article and no "cup": the child's sentences are telegraphic (it names cups by what sets
   them apart, and "the" and "cup" set none apart).
 
@@ -30,6 +31,8 @@ import numpy as np
 
 from ..analysis.acts import PAIRING, POT, SUBASSEMBLY
 
+#: the words of the child's sentence frames: said only if heard, never a cup's name
+FRAME_WORDS = ("put", "in", "and", "with", "it")
 #: the sentence structure each method calls for
 STRUCTURE = {PAIRING: "svo", POT: "conjunction", SUBASSEMBLY: "relative"}
 
@@ -60,16 +63,28 @@ class ChildSentence:
                 "structure": self.structure, "words": list(self.words), "act": self.act}
 
 
-def cup_names(learner, cups: list[str], V_E: np.ndarray, margin: float) -> dict[str, str]:
+def heard_words(learner) -> set[str]:
+    """The word forms the child heard while it attended something (co-activity m > 0; a word
+    scheduled after the last frame it watched is a word unit, never heard)."""
+    if learner is None or not learner.words:
+        return set()
+    return {w for w, m in zip(learner.words, learner.m[0]) if m > 0}
+
+
+def cup_names(learner, cups: list[str], V_E: np.ndarray, margin: float,
+              exclude: tuple[str, ...] = ()) -> dict[str, str]:
     """Cup -> the learned word that best picks it out among ``cups`` (V_E (n, 3, 3) their colour,
-    size and shape external units), if its margin over the next cup is at least ``margin``."""
+    size and shape external units), if its margin over the next cup is at least ``margin``;
+    ``exclude``: words with another role (the structure words of the child's sentences)."""
     if learner is None or not learner.words or len(cups) < 2:
         return {}
     cols = np.array([learner.object_ids.index(c) if c in learner.object_ids else -1 for c in cups])
     R = learner.referents(V_E[None], cols)[0]  # (W, n) each word's response on each cup
+    R[[k for k, w in enumerate(learner.words) if w in exclude]] = -np.inf
     out = {}
     for j, c in enumerate(cups):
-        d = R[:, j] - np.delete(R, j, axis=1).max(axis=1)  # margin over the best other cup
+        with np.errstate(invalid="ignore"):
+            d = np.nan_to_num(R[:, j] - np.delete(R, j, axis=1).max(axis=1), nan=-np.inf)  # margin over the next cup
         w = int(np.argmax(d))
         if d[w] >= margin and d[w] > 0:
             out[c] = learner.words[w]
@@ -119,8 +134,8 @@ def describe_acts(acts, times: list[float], learner, cups: list[str], V_E: np.nd
                   margin: float) -> list[ChildSentence]:
     """The child's sentence for each of its combining ``acts`` (ended at ``times`` [s]); an act it
     can name no cup of gets none."""
-    names = cup_names(learner, cups, V_E, margin)
-    heard = set(learner.words) if learner is not None else set()
+    heard = heard_words(learner)
+    names = cup_names(learner, cups, V_E, margin, exclude=FRAME_WORDS)
     out = []
     for act, t in zip(acts, times):
         recipient, pot = act.recipient, ()

@@ -98,9 +98,11 @@ def test_narration_leaves_the_physics_bit_identical(tmp_path):
     assert not silent.spoken
     said = [s.text() for s in spoken.spoken]
     # 2 cups: cup0 is small, cup1 big; the put sentence names them by colour or by comparison
-    assert said[0] == "look at the small red cup"
-    assert said[1] in ("put the red cup in the yellow cup", "put the smaller cup in the bigger cup")
-    assert said[2] == "look at the big yellow cup" and spoken.spoken[2].move == -1
+    assert said[0] in ("put the red cup in the yellow cup", "put the smaller cup in the bigger cup")
+    # "look at the small red cup" would have waited 4.2 s (> speech.max_wait) for the put sentence
+    nar_unsaid = [u for u in spoken.spoken if u.about == "look" and u.move == 0]
+    assert not nar_unsaid
+    assert said[1:] == ["look at the big yellow cup"] and spoken.spoken[1].move == -1
     spoken.log.save(tmp_path)
     events = json.loads((tmp_path / "events.json").read_text())
     assert [e["t"] for e in events] == sorted(e["t"] for e in events)

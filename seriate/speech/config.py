@@ -13,9 +13,13 @@ class SpeechConfig:
 
     enabled: bool = param(True, doc="the caretaker narrates its demonstration (seriate demo --no-speech: silent)")
     word_time: float = param(
-        0.3, lo=0.05, hi=5.0, unit="s",
-        doc="the caretaker's time per word form (200 words/min, so that a move's sentences fit its ~5 s; "
-            "an utterance starts after the last ends)",
+        0.6, lo=0.05, hi=5.0, unit="s",
+        doc="the caretaker's time per word form: = words.word_duration, the pace at which the child's word "
+            "learner hears the words of an utterance",
+    )
+    max_wait: float = param(
+        3.0, lo=0.0, hi=60.0, unit="s",
+        doc="an utterance that would start (after the one being said) later than this after its event is not said",
     )
     noise: float = param(
         0.0, lo=0.0, hi=1.0,

@@ -1,9 +1,10 @@
 """The caretaker speaks while it demonstrates (issue 16): utterances from ``grammar`` timed with
 what it does and looks at.
 
-``run_demonstration(..., on_event=narrator.on_event)`` calls the narrator when the caretaker
-turns its gaze to a cup (``"gaze"``: "look at the small red cup") and when a move starts
-(``"move"``: "put the red cup in the blue cup"; the first move of several consecutive ones into
+``run_demonstration(..., on_event=narrator.on_event)`` calls the narrator when a move starts
+(``"move"``: "put the red cup in the blue cup") and then as the caretaker turns its gaze to the
+cup (``"gaze"``: "look at the small red cup"; also at the end, to the structure built). The
+first move of several consecutive ones into
 the same recipient says them all with a conjunction; a move whose cup holds others, read from
 the world state at that moment, says it with a relative clause). The narrator only reads the
 scene (never steps or changes it): a demonstration's physics and log arrays are the same with
@@ -11,7 +12,8 @@ and without speech.
 
 Utterances are :class:`seriate.words.child.Utterance` (``t`` onset, ``words``): the format the
 word learner hears (``seriate words learn --utterances``). One utterance starts at its event or
-when the previous one has ended (``speech.word_time`` per word), whichever is later. With
+when the previous one has ended (``speech.word_time`` per word), whichever is later; one that
+would wait longer than ``speech.max_wait`` is not said (``unsaid``). With
 ``speech.noise`` p > 0, each utterance is shifted with probability p by up to ``speech.shift``
 seconds either way, and followed with probability p by a sentence about nothing in view.
 """
@@ -59,6 +61,7 @@ class Narrator:
         self.table = [CupView(c.name, c.spec.colour, c.index) for c in scene.cups]
         self.by_name = {c.name: c for c in self.table}
         self.spoken: list[Spoken] = []
+        self.unsaid: list[tuple] = []  # (event t, about, words) not said: the speaker was busy
         self._free_at = -np.inf  # [s] when the current utterance ends
         self._move = -1
         self._said_in: set[int] = set()  # moves already said within an earlier conjunction
@@ -66,8 +69,8 @@ class Narrator:
     # --- the hook --------------------------------------------------------------------------
     def on_event(self, kind: str, scene, **data) -> None:
         t = float(scene.time)
-        if kind == "gaze":  # at a move's start (the move event follows) or at rest (rest=True)
-            move = -1 if data.get("rest", False) else self._move + 1
+        if kind == "gaze":  # at a move's start (after its move event) or at rest (rest=True)
+            move = -1 if data.get("rest", False) else self._move
             self._say(look_sentence(self.by_name[data["cup"]], self.table), "look", t, move)
         elif kind == "move":
             self._move += 1
@@ -101,6 +104,9 @@ class Narrator:
         if p > 0 and self.rng.random() < p:
             onset = max(0.0, t_event + self.rng.uniform(-self.cfg.shift, self.cfg.shift))
         onset = max(onset, self._free_at) if onset >= t_event else onset
+        if onset - t_event > self.cfg.max_wait + 1e-9:  # still speaking: the moment has passed
+            self.unsaid.append((t_event, about, words))
+            return
         self._emit(Spoken(Utterance(onset, words), about, move, t_event))
         if p > 0 and self.rng.random() < p:
             self._emit(Spoken(Utterance(self._free_at, distractor_sentence(self.rng)), "noise", move, t_event))

@@ -228,8 +228,8 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None,
     done: list[str] = []
     _gaze(servo, log, _cup_centre(scene, move.target))
     if on_event is not None:
-        on_event("gaze", scene, cup=move.target)
         on_event("move", scene, move=move)
+        on_event("gaze", scene, cup=move.target)
 
     def run(res: prim.PrimitiveResult) -> bool:
         done.append(str(res))

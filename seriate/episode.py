@@ -493,7 +493,8 @@ MOTOR_TARGETS_FILE = "motor_targets.json"
 
 def write_outputs(res: EpisodeResult, folder, figures: bool = True) -> list:
     """Into ``folder``: episode.json (``child_record`` plus the wall times by stage),
-    motor_targets.json (the child's combining acts, for ``seriate run``) and, with ``figures``
+    motor_targets.json (the child's combining acts, for ``seriate run``), transcript.txt when the
+    child listened to the narration (``demonstrate(listen=True)``: seriate demo) and, with ``figures``
     (matplotlib), Figures 3 and 4 of what the child learned, the Figure 5 analogue
     (fig5_timeline.png) and child_camera.gif."""
     import json
@@ -512,7 +513,7 @@ def write_outputs(res: EpisodeResult, folder, figures: bool = True) -> list:
         out.append(folder / MOTOR_TARGETS_FILE)
         out[-1].write_text(json.dumps(res.motor_targets, indent=1) + "\n")
         spoken = res.watched.spoken if res.watched is not None else []
-        if spoken or res.sentences or (res.watched is not None and res.watched.lexicon is not None):
+        if res.watched is not None and res.watched.lexicon is not None:  # the child listened (seriate demo)
             from .speech.describer import TRANSCRIPT_FILE, transcript
 
             out.append(folder / TRANSCRIPT_FILE)

@@ -80,7 +80,7 @@ class ImitationConfig:
 
     # the QP controller (issue 12): its reaches used to stall 0.2-0.4 m short because the palm's
     # "level" was a full rotation target whose yaw the QP held; as the 2-D palm-axis task (docs/
-    # control.md) 3 cups: QP 8/8 complete vs DLS 2/6, 5 cups 2/2 vs 0/2 (seeds 300-310, untuned)
+    # control.md) 3 cups: QP 18/18 complete vs DLS 9/18, 5 cups 7/9 vs 1/9 (seeds 300-318, untuned)
     solver: str = param("qp", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
     orientation_cost: float = param(
         3.0, lo=0.0, lo_open=True, unit="1/rad",

@@ -18,6 +18,7 @@ import numpy as np
 
 from seriate.config import load_config
 from seriate.episode import ANIMATION_FPS, run_episode
+from seriate.imitation.figures import ANIMATION_SCALE
 from seriate.vision import CameraConfig
 from seriate.errors import ConfigError, DataFileError
 
@@ -66,7 +67,7 @@ def test_the_imitation_plays_on_the_robota_arm(episode, tmp_path):
 
     with Image.open(tmp_path / "child_camera.gif") as gif:  # 10 frames per simulated second once it looks
         assert 0.5 * res.imitation_time * ANIMATION_FPS <= gif.n_frames <= res.imitation_time * ANIMATION_FPS + 1
-        assert gif.size == (CameraConfig().width, CameraConfig().height)
+        assert gif.size == (ANIMATION_SCALE * CameraConfig().width, ANIMATION_SCALE * CameraConfig().height)
     moves = load_motor_targets(tmp_path / "motor_targets.json")
     assert [(m["target"], m["recipient"]) for m in moves] == [("cup0", "cup1"), ("cup1", "cup2")]
     assert main(["run", "--robot", "robota", "--port", "emulator", "--from", str(tmp_path)]) == 0

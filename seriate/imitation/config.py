@@ -80,7 +80,7 @@ class ImitationConfig:
 
     # the QP controller (issue 12): its reaches used to stall 0.2-0.4 m short because the palm's
     # "level" was a full rotation target whose yaw the QP held; as the 2-D palm-axis task (docs/
-    # control.md) 3 cups: QP 18/18 complete vs DLS 9/18, 5 cups 7/9 vs 1/9 (seeds 300-318, untuned)
+    # control.md) 3 cups: QP 20/20 complete vs DLS 9/20 (seeds 300-319), 5 cups 10/12 vs 1/12 (300-311)
     solver: str = param("qp", choices=("dls", "qp"), doc="kinematic solver of the child's arm")
     orientation_cost: float = param(
         3.0, lo=0.0, lo_open=True, unit="1/rad",

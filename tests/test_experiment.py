@@ -293,3 +293,21 @@ def test_acceptance_mcs_completes_the_seriation(tmp_path, cups, rescramble, leas
     rows = ex.read_rows(tmp_path / ex.CSV_FILE)
     done = [int(r["seed"]) for r in rows if r["complete"] == "True"]
     assert len(rows) == 20 and len(done) >= least, f"complete on seeds {done}"
+
+
+def test_a_stage_sets_its_values_and_its_retrieval_model():
+    from seriate.cli import main
+    from seriate.commands.experiment import experiment_plan
+    from seriate.stages import STAGES
+
+    st = STAGES["12m"]
+    plan = experiment_plan((st.retrieval_model,), [0, 1], 3, "ground_truth", False, stage="12m")
+    assert [e.model for e in plan.episodes] == [st.retrieval_model] * 2
+    cfg = plan.episodes[0].config
+    for dotted, value in st.overrides.items():
+        section, *rest = dotted.split(".")
+        obj = getattr(cfg, section)
+        for name in rest:
+            obj = getattr(obj, name)
+        assert obj == value, dotted
+    assert main(["experiment", "--stage", "7m", "-K", "1", "--cups", "2"]) == 2  # unknown: one line, nothing runs

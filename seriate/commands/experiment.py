@@ -213,12 +213,14 @@ def experiment_rows(episodes: list, results: list[dict]) -> list[dict]:
 
 
 def experiment_plan(models: Iterable[str], seeds: list[int], cups: int, source: str, rescramble: bool,
-                    config: str | None = None, extra: dict | None = None, code: str | None = None):
+                    config: str | None = None, extra: dict | None = None, code: str | None = None,
+                    stage: str | None = None):
     """The sweep of an experiment: one axis, the retrieval model; a seed's models side by side
-    (they share its demonstration)."""
+    (they share its demonstration). ``stage``: a developmental stage's settings under it
+    (``seriate.stages``)."""
     from ..sweep.spec import build_plan
 
-    plan = build_plan([("retrieval_model", list(models))], seeds, config=config,
+    plan = build_plan([("retrieval_model", list(models))], seeds, config=config, stage=stage,
                       settings={"cups": cups, "source": source, "rescramble": rescramble}, extra=extra, code=code)
     order = sorted(range(len(plan.episodes)), key=lambda i: (plan.episodes[i].seed, i))
     plan.episodes = [plan.episodes[i] for i in order]
@@ -277,8 +279,12 @@ def tables(rows: list[dict], models: Iterable[str]) -> str:
 def add_arguments(parser) -> None:
     parser.add_argument("-K", "--episodes", type=int, default=20, metavar="K",
                         help="episodes per model (default 20), seeds seed-base .. seed-base + K - 1")
-    parser.add_argument("--models", default=",".join(MODELS),
-                        help="comma-separated retrieval models: forward, callback, mcs (default all)")
+    parser.add_argument("--models", default=None,
+                        help="comma-separated retrieval models: forward, callback, mcs (default all; with"
+                             " --stage, the stage's own)")
+    parser.add_argument("--stage", default=None, metavar="NAME",
+                        help="a developmental stage of seriate.stages (12m, 20m, 30m): its parameter values"
+                             " and retrieval model (docs/development.md)")
     parser.add_argument("--cups", type=int, default=None, metavar="N", help="number of cups, 2..8 (default 5)")
     parser.add_argument("--seed-base", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--rescramble", action="store_true",
@@ -303,7 +309,16 @@ def run(args) -> int:
 
     from ..config import load_config
 
-    models = parse_models(args.models)
+    stage = getattr(args, "stage", None)
+    if stage is not None:
+        from ..stages import STAGES, StageError
+
+        if stage not in STAGES:
+            raise StageError(f"--stage {stage!r}: unknown stage; known stages: {', '.join(STAGES)}")
+    if args.models is not None:
+        models = parse_models(args.models)
+    else:
+        models = (STAGES[stage].retrieval_model,) if stage is not None else tuple(MODELS)
     k = check_k(args.episodes)
     if args.seed_base < 0 or args.seed_base + k - 1 > 2**31 - 1:
         raise ConfigError(f"--seed-base {args.seed_base}: seeds must lie in 0 .. 2**31 - 1")
@@ -324,13 +339,17 @@ def run(args) -> int:
                               f"leave out --cups or give --cups {n}")
         cups = n
     cfg = load_config(args.config, {"world.n_cups": cups, "camera.source": args.source})
+    if stage is not None:  # the stage's values shape every episode: part of the resume check
+        from ..stages import apply_stage
+
+        cfg = apply_stage(cfg, stage)
     folder = Path(args.out) if args.out else Path("runs") / time.strftime("experiment-%Y%m%d-%H%M%S")
     seeds = list(range(args.seed_base, args.seed_base + k))
     rescramble = bool(args.rescramble or args.stream is not None)  # a stream's cups come rescrambled
     settings = episode_settings(cfg, rescramble, args.stream)
     check_resume(folder, settings, read_rows(folder / CSV_FILE))
     plan = experiment_plan(models, seeds, cfg.world.n_cups, cfg.camera.source, rescramble, args.config,
-                           {"stream": settings["stream"]} if args.stream else None)
+                           {"stream": settings["stream"]} if args.stream else None, stage=stage)
     fn = EPISODE_FN or partial(episode, stream=str(Path(args.stream).resolve()) if args.stream else None,
                                figures=str(folder.resolve()) if args.figures else None)
     rows = run_experiment(plan, folder, workers, fn)

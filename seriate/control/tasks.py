@@ -54,6 +54,21 @@ def rotation_angle(R: np.ndarray, R_target: np.ndarray) -> float:
     return math.acos(max(-1.0, min(1.0, c)))
 
 
+def _turn_onto(a: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, float]:
+    """The rotation vector [rad] (3,) that turns unit vector ``a`` onto unit vector ``d`` about
+    their common normal, and the angle [rad] between them."""
+    s = _cross(a, d)
+    sin_t = math.sqrt(float(s @ s))
+    cos_t = float(a @ d)
+    angle = math.atan2(sin_t, cos_t)
+    if sin_t > 1e-12:
+        return s * (angle / sin_t), angle
+    if cos_t < 0.0:  # pointing the opposite way: turn about any axis orthogonal to a
+        k = _cross(a, np.eye(3)[np.argmin(np.abs(a))])
+        return k * (angle / math.sqrt(float(k @ k))), angle
+    return np.zeros(3), angle
+
+
 def gaze_task(
     o: np.ndarray, R: np.ndarray, J6: np.ndarray, g: np.ndarray, axis: int = 0
 ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -70,17 +85,7 @@ def gaze_task(
     if L < 1e-9:  # the point is at the eye: every direction is as good
         return np.zeros(3), np.zeros((3, J6.shape[1])), 0.0
     d = r / L
-    s = _cross(a, d)
-    sin_t = math.sqrt(float(s @ s))
-    cos_t = float(a @ d)
-    angle = math.atan2(sin_t, cos_t)
-    if sin_t > 1e-12:
-        e = s * (angle / sin_t)
-    elif cos_t < 0.0:  # pointing away: turn about any axis orthogonal to a
-        k = _cross(a, np.eye(3)[np.argmin(np.abs(a))])
-        e = k * (angle / math.sqrt(float(k @ k)))
-    else:
-        e = np.zeros(3)
+    e, angle = _turn_onto(a, d)
     # relative rate: omega_eye - omega_d, with omega_d = d x d_dot = -(d x v_o) / L
     d_hat = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
     J_rel = J6[3:] + (d_hat @ J6[:3]) / L
@@ -93,17 +98,7 @@ def axis_task(R: np.ndarray, J6: np.ndarray, d: np.ndarray, axis: int = 0) -> tu
     about the axis left free: rotation vector [rad] (3,), Jacobian (3, n) of the axis' rotation
     projected orthogonally to the axis, and the angle [rad] between axis and d."""
     a = R[:, axis]
-    s = _cross(a, d)
-    sin_t = math.sqrt(float(s @ s))
-    cos_t = float(a @ d)
-    angle = math.atan2(sin_t, cos_t)
-    if sin_t > 1e-12:
-        e = s * (angle / sin_t)
-    elif cos_t < 0.0:  # pointing the opposite way: turn about any axis orthogonal to a
-        k = _cross(a, np.eye(3)[np.argmin(np.abs(a))])
-        e = k * (angle / math.sqrt(float(k @ k)))
-    else:
-        e = np.zeros(3)
+    e, angle = _turn_onto(a, d)
     Jw = J6[3:]
     return e, Jw - np.outer(a, a @ Jw), angle
 

@@ -8,6 +8,9 @@ seeds 100-119, which no demonstration setting was tuned on.
 """
 
 import dataclasses
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
@@ -31,14 +34,21 @@ def perturbed_demo(n_cups: int, layout: str, seed: int, k: int, strategy: str = 
         scene.close()
 
 
+def _outcome(args) -> tuple[int, int, bool, str]:
+    n_cups, layout, k = args
+    seed = 0 if layout == "standard" else 100 + k
+    res = perturbed_demo(n_cups, layout, seed, k)
+    return k, seed, res.outcome.matches, res.outcome.reason
+
+
 @pytest.mark.parametrize("n_cups,layout", [(8, "standard"), (3, "random"), (5, "random"), (8, "random")])
 def test_seriation_survives_submillimetre_shifts_of_the_cups(n_cups, layout):
-    failed = []
-    for k in range(RUNS):
-        seed = 0 if layout == "standard" else 100 + k
-        res = perturbed_demo(n_cups, layout, seed, k)
-        if not res.outcome.matches:
-            failed.append((k, seed, res.outcome.reason))
+    # the runs are independent (each builds its own physics client): one process per core
+    with ProcessPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1)),
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        outcomes = list(pool.map(_outcome, [(n_cups, layout, k) for k in range(RUNS)]))
+    failed = [(k, seed, why) for k, seed, ok, why in outcomes if not ok]
+    assert len(outcomes) == RUNS
     assert len(failed) <= 1, f"{len(failed)} of {RUNS} perturbed runs failed: {failed}"
 
 

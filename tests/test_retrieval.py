@@ -219,21 +219,14 @@ def test_mcs_leaves_out_a_target_state_that_fits_no_order():
     bogus = replace(goals[1], k=2, unit=("cup2", "cup1"), recipient=("cup0",))
     assert simulate(goals + [bogus], {c: None for c in cups(3)}) is None
     world = SymbolicWorld(3)
-    r = Retrieval(goals + [bogus], cups(3), "mcs")
-    for _ in range(2000):
-        cmd = r.tick(world.percept())
-        world.t += 1 / 30
-        if cmd is not None:
-            world.execute(cmd)
-        if r.finished:
-            break
+    r = run_mcs(None, world, r=Retrieval(goals + [bogus], cups(3), "mcs"))
     assert world.state().chain_in_order(cups(3)) and {g.k for g in r.unmet} == {2}
 
 
-def run_mcs(goals, world, fail_carries=0, model="mcs"):
-    """Run MCS on the symbolic world; the first ``fail_carries`` carries fail (the cup is put
-    back on the table where it was: the world said no)."""
-    r = Retrieval(goals, sorted(world.pos), model)
+def run_mcs(goals, world, fail_carries=0, model="mcs", r=None):
+    """Run MCS (or ``r``, a Retrieval already set up) on the symbolic world; the first
+    ``fail_carries`` carries fail (the cup is put back on the table where it was: the world said no)."""
+    r = r if r is not None else Retrieval(goals, sorted(world.pos), model)
     failed = 0
     for _ in range(4000):
         cmd = r.tick(world.percept())
@@ -287,12 +280,6 @@ def test_mcs_partial_completion_when_a_goal_is_given_up():
     world = SymbolicWorld(5)
     r = Retrieval(goals, cups(5), "mcs")
     r.given_up.add(goals[0].k)  # cup0 into cup1 cannot be done
-    for _ in range(4000):
-        cmd = r.tick(world.percept())
-        world.t += 1 / 30
-        if cmd is not None:
-            world.execute(cmd)
-        if r.finished:
-            break
+    run_mcs(None, world, r=r)
     # without cup0 in cup1 the later units are still structures: cup1 into cup2 and on
     assert world.parent["cup1"] is not None and world.parent["cup2"] is not None and r.done

@@ -61,7 +61,7 @@ def test_images_are_kept_at_the_tape_rate():
 
         ph.samples.append(Sample(t, np.zeros((0, 7)), np.zeros((4, 3)), (), np.full(3, np.nan), np.zeros(3),
                                  np.zeros(3), -1, np.zeros(1), np.zeros(1), np.zeros((1, 3)),
-                                 np.zeros((2, 2, 3), np.uint8) if want else None))
+                                 (np.zeros((2, 2, 3), np.uint8),) if want else ()))
     assert sum(kept) == 11 and kept[0] and kept[3] and not kept[1]
     with pytest.raises(ValueError):
         tape.begin("dreaming", [], 0.7)

@@ -130,10 +130,11 @@ def run(args) -> int:
         sys.stdout.flush()
         res = run_episode(cfg, None, cfg.world.seed, rescramble=args.rescramble, keep_images=figures, gui=gui,
                           cache={"learned_seed": cfg.world.seed, "watched": watched}, timings=timings, tape=tape)
-        _write_folder(folder, cfg, watched, res, figures)
+        recorded = _write_recording(folder, tape, res, watched) if tape is not None else None
+        _write_folder(folder, cfg, watched, res, figures, recorded)  # after the recording: summary.json lists it
         _print_child(res, cfg)
-        if tape is not None:
-            _write_recording(folder, tape, res, watched)
+        if recorded is not None:
+            print(recorded[1])
         if not figures:
             print("figures: not drawn (they need matplotlib: pip install -e '.[plots]')")
         sim += res.imitation_time
@@ -174,15 +175,17 @@ def _tape(args, imitation: bool):
     return Tape(import_time=time.perf_counter() - t0)
 
 
-def _write_recording(folder: Path, tape, res, watched) -> None:
+def _write_recording(folder: Path, tape, res, watched) -> tuple[Path, str]:
+    """Write episode.rrd; its path and the line that reports it."""
     from ..recording.rerun_log import RECORDING_FILE, write_recording
 
     path = write_recording(folder / RECORDING_FILE, tape, res, watched)
-    print(f"recording: {path} ({path.stat().st_size / 1e6:.1f} MB; {tape.capture_time:.1f} s to gather, "
-          f"{tape.write_time:.1f} s to write, {tape.import_time:.1f} s to load rerun); open it with: seriate view {folder}")
+    return path, (f"recording: {path} ({path.stat().st_size / 1e6:.1f} MB; {tape.capture_time:.1f} s to gather, "
+                  f"{tape.write_time:.1f} s to write, {tape.import_time:.1f} s to load rerun); "
+                  f"open it with: seriate view {folder}")
 
 
-def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -> None:
+def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False, recorded=None) -> None:
     """The demonstration's files and summary.json; with the child's episode ``res`` its files too
     (motor_targets.json then holds the child's acts)."""
     from ..episode import child_record, write_outputs
@@ -206,6 +209,8 @@ def _write_folder(folder: Path, cfg, watched, res=None, figures: bool = False) -
             _write_json(folder / MOTOR_TARGETS_FILE, motor_targets(result))
         else:
             files += [p.name for p in write_outputs(res, folder, figures) if p.name not in files]
+            if recorded is not None:  # episode.rrd (--rerun)
+                files.append(recorded[0].name)
         _write_json(folder / SUMMARY_FILE, {
             "config": cfg.to_dict(),
             "initial_state": watched.initial.to_dict(),

@@ -98,7 +98,7 @@ class SceneCapture:
 
     def sample(self, t: float, source, focus: int, V_SA, V_I, positions, object_ids) -> None:
         """Record the world now (call right after a physics step: link states are read as of
-        that step), the child's eye, its image if one is due, and its attention."""
+        that step), the child's eye, its images if due, and its attention."""
         t0 = time.perf_counter()
         c = self.client
         ph = self.phase
@@ -112,15 +112,20 @@ class SceneCapture:
         shots = getattr(source, "last_images", None) or []
         eye = shots[0].eye if shots else np.full(3, np.nan)
         forward = shots[0].forward if shots else np.full(3, np.nan)
-        image = labels = None
-        if shots and self.tape.wants_image(ph.name, t):
-            image = np.ascontiguousarray(shots[0].rgb[..., :3]).copy()
+        images = labels = ()
+        if shots and self.tape.wants_image(ph.name, t):  # every eye the child rendered
+            if not ph.eyes:
+                cams = getattr(source, "cameras", ())
+                names = [getattr(c, "name", "").split(".")[-1].removesuffix("_eye") for c in cams][:len(shots)]
+                ph.eyes = tuple(nm or f"eye{k}" for k, nm in enumerate(names)) if len(names) == len(shots) else \
+                    tuple(f"eye{k}" for k in range(len(shots)))  # "left", "right"
+            images = tuple(np.ascontiguousarray(s.rgb[..., :3]).copy() for s in shots)
             if hasattr(source, "lut"):
-                labels = source.lut(shots[0].seg).reshape(shots[0].seg.shape).astype(np.int16)
+                labels = tuple(source.lut(s.seg).reshape(s.seg.shape).astype(np.int16) for s in shots)
         n = len(ph.object_ids)
         ph.samples.append(Sample(
             float(t), self.poses(), palms, held, gaze, np.asarray(eye, float), np.asarray(forward, float),
             int(focus), np.asarray(V_SA if V_SA is not None else np.zeros(n), float).copy(),
             np.asarray(V_I if V_I is not None else np.zeros(n), float).copy(),
-            np.asarray(positions, float).copy(), image, labels))
+            np.asarray(positions, float).copy(), images, labels))
         self.tape.capture_time += time.perf_counter() - t0

@@ -9,8 +9,10 @@ Entities:
   (``world/cups/cupK``, coloured as in the simulator), ``world/caretaker_gaze`` (ray from the
   caretaker's head to the point it looks at), ``world/child_gaze`` (the child's optical axis to
   where it meets the table), ``world/acting_hand`` (the palms holding a cup);
-- ``eye/image``: the child's eye images as rendered, with ``eye/image/attended`` (outline and box
-  of the eq. 6 winner) and ``eye/image/saliency`` (each object in view with its saliency, eq. 9);
+- ``eye/<eye>/image`` (``eye/left/image``, and ``eye/right/image`` when the child renders both
+  eyes, ``camera.eyes`` / ``camera.imitation_eyes``): each eye's images as rendered, with
+  ``.../attended`` (outline and box of the eq. 6 winner) and ``.../saliency`` (each object in view
+  with its saliency, eq. 9);
 - ``attention/saliency/<object>``, ``attention/inhibition/<object>``, ``attention/output/<object>``:
   V^SA (eq. 9), V^I (eq. 7), V^SA-O (eq. 6) per object (watching: the model's trace; imitating:
   the child's perception);
@@ -75,7 +77,7 @@ def write_recording(path: str | Path, tape: Tape, res=None, watched=None) -> Pat
     rec = rr.RecordingStream("seriate", recording_id=uuid.uuid4())
     rec.set_log_time_enabled(False)  # one timeline: simulated time
     rec.set_log_tick_enabled(False)
-    rec.save(path, default_blueprint=_blueprint())
+    rec.save(path, default_blueprint=_blueprint(eye_names(tape)))
     try:
         offset = _offset(tape, watched)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -97,15 +99,19 @@ def write_recording(path: str | Path, tape: Tape, res=None, watched=None) -> Pat
     return path
 
 
-def _blueprint():
-    """The viewer's layout: the scene and the logs; the child's eye and its attention; retrieval
+def _blueprint(eyes: tuple[str, ...] = ("left",)):
+    """The viewer's layout: the scene and the logs; the child's eyes and its attention; retrieval
     and the learned structure."""
     import rerun.blueprint as rrb
+
+    views = [rrb.Spatial2DView(origin=f"eye/{e}/image", name=f"child's {e} eye (attended outlined)")
+             for e in eyes or ("left",)]
+    eye_view = views[0] if len(views) == 1 else rrb.Horizontal(*views)
 
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(rrb.Spatial3DView(origin="world", name="scene"),
                      rrb.TextLogView(origin="log", name="caretaker's moves, child's actions"), row_shares=[3, 1]),
-        rrb.Vertical(rrb.Spatial2DView(origin="eye/image", name="child's eye (attended outlined)"),
+        rrb.Vertical(eye_view,
                      rrb.TimeSeriesView(origin="attention/saliency", name="saliency V_SA (eq. 9)"),
                      rrb.TimeSeriesView(origin="attention/inhibition", name="inhibition V_I (eq. 7)")),
         rrb.Vertical(rrb.TimeSeriesView(origin="retrieval", name="goal node activity (eq. 16)"),
@@ -192,22 +198,36 @@ def _scene(rr, rec, ph, offset: float) -> None:
         rec.log("world/acting_hand", rr.Points3D.from_fields(colors=[(255, 0, 200)], radii=0.025), static=True)
 
 
+def eye_names(tape: Tape) -> tuple[str, ...]:
+    """The eyes with images in any phase, in order ("left", "right")."""
+    out: list[str] = []
+    for ph in tape.phases.values():
+        out += [e for e in ph.eyes if e not in out]
+    return tuple(out)
+
+
 def _eye(rr, rec, ph, offset: float) -> None:
-    """The eye images as one column; each object's saliency and the attended object's outline
-    and box as columns partitioned per image."""
-    shots = [s for s in ph.samples if s.image is not None]
+    """Each eye's images as one column (``eye/<eye>/image``); each object's saliency and the
+    attended object's outline and box as columns partitioned per image."""
+    shots = [s for s in ph.samples if s.images]
     if not shots:
         return
     t = np.array([s.t for s in shots]) + offset
-    h, w = shots[0].image.shape[:2]
-    rec.log("eye/image", rr.Image.from_fields(format=rr.components.ImageFormat(
+    for k, eye in enumerate(ph.eyes):
+        _eye_images(rr, rec, f"eye/{eye}/image", t, [s.images[k] for s in shots],
+                    [s.labels[k] if len(s.labels) > k else None for s in shots], shots, ph.object_ids)
+
+
+def _eye_images(rr, rec, entity: str, t, images, labels_per_image, shots, object_ids) -> None:
+    h, w = images[0].shape[:2]
+    rec.log(entity, rr.Image.from_fields(format=rr.components.ImageFormat(
         width=w, height=h, color_model="RGB", channel_datatype="U8")), static=True)
-    _columns(rr, rec, "eye/image", t, rr.Image.columns(buffer=np.stack([s.image for s in shots]).reshape(len(shots), -1)))
-    if any(s.labels is None for s in shots):
+    _columns(rr, rec, entity, t, rr.Image.columns(buffer=np.stack(images).reshape(len(images), -1)))
+    if any(lab is None for lab in labels_per_image):
         return
     pts, radii, labels, n_pts, edge, n_edge, box_min, box_size, box_label, n_box = ([] for _ in range(10))
-    for s in shots:
-        marks = image_marks(s.labels, ph.object_ids, s.V_SA, s.focus)
+    for s, lab in zip(shots, labels_per_image):
+        marks = image_marks(lab, object_ids, s.V_SA, s.focus)
         pts += list(marks["centres"])
         radii += list(1.0 + 6.0 * np.clip(marks["saliency"], 0, 1))
         labels += [f"{_name(n)} {v:.2f}" for n, v in zip(marks["names"], marks["saliency"])]
@@ -218,18 +238,18 @@ def _eye(rr, rec, ph, offset: float) -> None:
             x0, y0, x1, y1 = marks["box"]
             box_min.append(((x0 + x1) / 2, (y0 + y1) / 2))
             box_size.append(((x1 - x0) / 2, (y1 - y0) / 2))
-            box_label.append(f"attended: {_name(ph.object_ids[s.focus])}")
+            box_label.append(f"attended: {_name(object_ids[s.focus])}")
         n_box.append(int(marks["box"] is not None))
     if any(n_pts):
-        _columns(rr, rec, "eye/image/saliency", t,
+        _columns(rr, rec, f"{entity}/saliency", t,
                  rr.Points2D.columns(positions=pts, radii=radii, labels=labels).partition(n_pts))
-        rec.log("eye/image/saliency", rr.Points2D.from_fields(colors=[(0, 200, 255)]), static=True)
+        rec.log(f"{entity}/saliency", rr.Points2D.from_fields(colors=[(0, 200, 255)]), static=True)
     if any(n_box):
-        _columns(rr, rec, "eye/image/attended", t,
+        _columns(rr, rec, f"{entity}/attended", t,
                  rr.Boxes2D.columns(centers=box_min, half_sizes=box_size, labels=box_label).partition(n_box))
-        rec.log("eye/image/attended", rr.Boxes2D.from_fields(colors=[(255, 255, 255)]), static=True)
-        _columns(rr, rec, "eye/image/attended/outline", t, rr.Points2D.columns(positions=edge).partition(n_edge))
-        rec.log("eye/image/attended/outline", rr.Points2D.from_fields(colors=[(255, 255, 255)], radii=0.5),
+        rec.log(f"{entity}/attended", rr.Boxes2D.from_fields(colors=[(255, 255, 255)]), static=True)
+        _columns(rr, rec, f"{entity}/attended/outline", t, rr.Points2D.columns(positions=edge).partition(n_edge))
+        rec.log(f"{entity}/attended/outline", rr.Points2D.from_fields(colors=[(255, 255, 255)], radii=0.5),
                 static=True)
 
 

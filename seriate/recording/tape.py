@@ -4,8 +4,9 @@ PyBullet), so that everything logged is assembled and tested without the viewer 
 A :class:`Tape` keeps, per phase ("watching", "imitating"), one :class:`Sample` per frame the
 child's camera delivered: the simulated time, the world pose of every visual part of the scene
 (:class:`Part`: the table, each link of both humanoids, each cup), the palms, which hands hold a
-cup, the caretaker's gaze target, the child's eye pose and, at ``image_fps``, the eye image with
-its per-pixel object labels; and the attention state the child computed from that frame (its
+cup, the caretaker's gaze target, the child's eye pose and, at ``image_fps``, the image of each
+eye the child rendered (``Phase.eyes``: both with ``camera.eyes = "both"``, else the one) with its
+per-pixel object labels; and the attention state the child computed from that frame (its
 saliency after inhibition V^SA, eq. 9; inhibition V^I, eq. 7; the focus, eq. 6).
 
 The pure helpers turn those into what the viewer shows: :func:`image_marks` (each object's
@@ -57,8 +58,13 @@ class Sample:
     V_SA: np.ndarray  # (n_objects,) saliency after inhibition (eq. 9)
     V_I: np.ndarray  # (n_objects,) inhibition (eq. 7)
     positions: np.ndarray  # (n_objects, 3) [m] where the child perceives each object (NaN: unseen)
-    image: np.ndarray | None = None  # (H, W, 3) uint8, the eye's image
-    labels: np.ndarray | None = None  # (H, W) int16: object index per pixel, >= n_objects: other
+    images: tuple[np.ndarray, ...] = ()  # (H, W, 3) uint8 per eye of ``Phase.eyes`` (none: no image due)
+    labels: tuple[np.ndarray, ...] = ()  # (H, W) int16 per eye: object index per pixel, >= n_objects: other
+
+    @property
+    def image(self) -> np.ndarray | None:
+        """The first eye's image, or None."""
+        return self.images[0] if self.images else None
 
 
 @dataclass
@@ -68,6 +74,7 @@ class Phase:
     object_ids: tuple[str, ...] = ()
     samples: list[Sample] = field(default_factory=list)
     table_z: float = float("nan")  # [m] table top
+    eyes: tuple[str, ...] = ()  # the eyes whose images the samples hold, e.g. ("left", "right")
 
     def times(self) -> np.ndarray:
         return np.array([s.t for s in self.samples], float)

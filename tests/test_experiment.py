@@ -311,3 +311,25 @@ def test_a_stage_sets_its_values_and_its_retrieval_model():
             obj = getattr(obj, name)
         assert obj == value, dotted
     assert main(["experiment", "--stage", "7m", "-K", "1", "--cups", "2"]) == 2  # unknown: one line, nothing runs
+
+
+def test_figures_with_rerun_records_each_episode(tmp_path, capsys):
+    """--figures --rerun: episode.rrd in each episode's folder, each with the seed's watching
+    (recorded once, shared by its models) and its own imitation; --rerun alone is refused."""
+    rr = pytest.importorskip("rerun")
+    from seriate.cli import main
+
+    out = tmp_path / "run"
+    assert main(["experiment", "--rerun", "-K", "1", "--cups", "3", "--out", str(out)]) == 2
+    assert "add --figures" in capsys.readouterr().err and not out.exists()
+    argv = ["experiment", "-K", "1", "--models", "mcs,forward", "--cups", "3", "--source", "ground_truth",
+            "--figures", "--rerun", "--workers", "1", "--out", str(out)]
+    assert main(argv) == 0
+    assert "figures and animation and recording" in capsys.readouterr().out
+    for model in ("mcs", "forward"):
+        path = out / f"{model}-seed0" / "episode.rrd"
+        assert path.exists() and (out / f"{model}-seed0" / "fig4_structure.png").exists()
+        entities = {chunk.entity_path for chunk in rr.chunk.RrdReader(path).store().stream()}
+        for e in ("/world/cups/cup2", "/world/caretaker_gaze", "/log/caretaker", "/log/child",
+                  "/retrieval/commands", "/structure/graph", "/attention/saliency/cup0"):
+            assert e in entities, (model, e)

@@ -176,22 +176,46 @@ def stream_cups(stream: str) -> int:
 
 # -------------------------------------------------------------------------------------- running
 def episode(cfg, model: str, seed: int, rescramble: bool, cache: dict, stream: str | None = None,
-            figures: str | None = None) -> dict:
+            figures: str | None = None, rerun: bool = False) -> dict:
     """One experiment episode in a worker (``seriate.sweep.tasks`` episode function): its row;
-    ``figures``: write its folder ``<figures>/<model>-seed<seed>/`` (Figures 3-5, animation)."""
+    ``figures``: write its folder ``<figures>/<model>-seed<seed>/`` (Figures 3-5, animation);
+    ``rerun`` (with ``figures``): episode.rrd there too, a Rerun recording of the episode."""
     from ..episode import run_episode, write_outputs
     from ..quiet import quiet_import_pybullet
 
     quiet_import_pybullet()
+    tape = _episode_tape(cache, seed, stream) if rerun and figures is not None else None
     try:
         res = run_episode(cfg, model, seed, rescramble=rescramble, cache=cache, stream=stream,
-                          keep_images=figures is not None)
+                          keep_images=figures is not None, keep_log=tape is not None, tape=tape)
     except SeriateError as exc:  # one episode's failure (a layout, a solver) is a row, not the end
         return {"model": model, "seed": seed, "n_cups": cfg.world.n_cups, "rescramble": rescramble,
                 "complete": False, "acts": 0, "error": str(exc)[:300]}
+    finally:
+        if tape is not None and "watching" in tape.phases and cache.get("learned_seed") == seed:
+            cache["tape_seed"], cache["tape"] = seed, tape.phases["watching"]  # the seed's other models reuse it
     if figures is not None:
-        write_outputs(res, Path(figures) / f"{model}-seed{seed}")
+        folder = Path(figures) / f"{model}-seed{seed}"
+        write_outputs(res, folder)
+        if tape is not None:
+            from ..recording.rerun_log import RECORDING_FILE, write_recording
+
+            write_recording(folder / RECORDING_FILE, tape, res, res.watched)
     return res.row()
+
+
+def _episode_tape(cache: dict, seed: int, stream: str | None):
+    """A Tape for one episode; the watching phase of the seed's demonstration when a model before
+    it recorded it (the seed's models share that demonstration through ``cache``)."""
+    from ..recording import Tape
+
+    tape = Tape()
+    if stream is None and cache.get("learned_seed") == seed:
+        if cache.get("tape_seed") == seed:
+            tape.phases["watching"] = cache["tape"]
+        else:  # a demonstration watched without a tape: watch it again, recorded
+            cache.pop("learned_seed", None)
+    return tape
 
 
 def experiment_rows(episodes: list, results: list[dict]) -> list[dict]:
@@ -297,6 +321,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--figures", action="store_true",
                         help="per episode, write <model>-seed<seed>/: episode.json, Figures 3, 4 and the "
                              "Figure 5 timeline, child_camera.gif")
+    parser.add_argument("--rerun", action="store_true",
+                        help="with --figures: also episode.rrd in each episode's folder, a Rerun recording "
+                             "(seriate view FOLDER; needs the viewer extra)")
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="run folder (default runs/experiment-<timestamp>/); re-use it to resume")
@@ -330,6 +357,13 @@ def run(args) -> int:
             import matplotlib  # noqa: F401
         except ImportError:
             raise SeriateError("--figures needs matplotlib: pip install 'seriate[plots]'") from None
+    rerun = bool(getattr(args, "rerun", False))
+    if rerun:
+        if not args.figures:
+            raise ConfigError("--rerun writes episode.rrd into each episode's figure folder: add --figures")
+        from ..recording.rerun_log import require_rerun
+
+        require_rerun()  # a missing extra: one line, before any episode
     cups = args.cups
     if args.stream is not None:
         # a missing or truncated file: DataFileError before any episode; its cups decide
@@ -351,13 +385,14 @@ def run(args) -> int:
     plan = experiment_plan(models, seeds, cfg.world.n_cups, cfg.camera.source, rescramble, args.config,
                            {"stream": settings["stream"]} if args.stream else None, stage=stage)
     fn = EPISODE_FN or partial(episode, stream=str(Path(args.stream).resolve()) if args.stream else None,
-                               figures=str(folder.resolve()) if args.figures else None)
+                               figures=str(folder.resolve()) if args.figures else None, rerun=rerun)
     rows = run_experiment(plan, folder, workers, fn)
     if args.figures:
         for r in rows:
             print(f"\n{r['model']}, seed {r['seed']}: {r['actions'] or 'no action'}\n"
                   f"  structure built: {r['structure']} ({'complete seriation' if _truthy(r['complete']) else 'not complete'})"
-                  f"\n  figures and animation: {folder / (r['model'] + '-seed' + r['seed'])}", flush=True)
+                  f"\n  figures and animation{' and recording' if rerun else ''}: "
+                  f"{folder / (r['model'] + '-seed' + r['seed'])}", flush=True)
     text = tables(rows, models)
     try:
         (folder / TABLES_FILE).write_text(text + "\n")

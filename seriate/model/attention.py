@@ -8,7 +8,10 @@ Per tick, for the n known objects (invisible ones take no part in the competitio
 - top-down unit (eq. 5): V^T = 1 for the object the caretaker's gaze ray points at: the visible
   object whose direction from the ray's origin makes the smallest angle with the ray, if that
   angle is within ``gaze_cone``;
-- saliency (eqs. 4, 9): V^SA = F(w_T V^T + w^C . V^C - V^I), eq. 4 being eq. 9 with V^I = 0;
+- linguistic top-down unit (issue 16, a second cue of eq. 5): V^T_word in [0, 1], 1 for an object
+  the heard words refer to (:func:`word_cue` of the word learner's response), given by the caller;
+- saliency (eqs. 4, 9): V^SA = F(w_T V^T + w_word V^T_word + w^C . V^C - V^I), eq. 4 being eq. 9
+  with V^I = 0; with no word heard the w_word term is absent (the arithmetic is the same as without it);
 - output (eq. 6): V^SA-O = 1 for the most salient visible object;
 - inhibitory units (eqs. 7, 8): V^I(t) = F_mem(V^SA H(t - t0) + tau V^I(t - 1)).
 
@@ -64,6 +67,20 @@ def gaze_target(frame: FeatureFrame, cone_deg: float) -> int:
     return int(np.flatnonzero(vis)[best])
 
 
+def word_cue(response: np.ndarray, scale: float) -> np.ndarray:
+    """V^T_word (n,) from the heard words' response R (n,) on the objects (the word learner's
+    ``response``): the contrast of each object's response with the least responding object,
+    (R_l - min R) / max(max R - min R, scale). The object the words refer to most gets 1 when
+    the words set it apart by at least ``scale`` (and less while they are weak or fading), an
+    object they do not refer to 0. NaN responses (objects not in view) count as none."""
+    R = np.nan_to_num(np.asarray(response, float), nan=-np.inf)
+    if not np.isfinite(R).any():
+        return np.zeros(len(R))
+    lo = np.min(R[np.isfinite(R)])
+    spread = max(float(np.max(R)) - lo, float(scale), 1e-12)
+    return np.where(np.isfinite(R), (R - lo) / spread, 0.0)
+
+
 @dataclass(frozen=True)
 class AttentionState:
     """The attentional units after one tick (all (n,) but ``focus``)."""
@@ -75,6 +92,7 @@ class AttentionState:
     V_SA_O: np.ndarray  # winner-take-all output, eq. 6
     V_I: np.ndarray  # inhibitory units, eq. 7
     focus: int  # index of the focused object, or NO_FOCUS
+    V_T_word: np.ndarray | None = None  # linguistic top-down unit (None: no word heard)
 
 
 class Attention:
@@ -90,13 +108,18 @@ class Attention:
         self._t_prev = np.nan  # [s]
         self.clock = Clock(cfg.tick)
 
-    def argument(self, V_C: np.ndarray, V_T: np.ndarray) -> np.ndarray:
+    def argument(self, V_C: np.ndarray, V_T: np.ndarray, V_T_word: np.ndarray | None = None) -> np.ndarray:
         """The weighted sum of eq. 4 (before the sigmoid and without inhibition)."""
         # joint attention scales the weight of gaze following (a developmental parameter)
-        return self.cfg.joint_attention * self.w.w_T * V_T + V_C @ np.array([self.w.w_colour, self.w.w_motion])
+        a = self.cfg.joint_attention * self.w.w_T * V_T + V_C @ np.array([self.w.w_colour, self.w.w_motion])
+        if V_T_word is not None:  # the linguistic cue (issue 16); absent, eq. 4 is as before
+            a = a + getattr(self.w, "w_word", 0.0) * V_T_word
+        return a
 
-    def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None) -> AttentionState:
-        """Advance one tick. ``top_down`` (n,) adds further V^T cues (the call-back of 5.4.1)."""
+    def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None,
+             word: np.ndarray | None = None) -> AttentionState:
+        """Advance one tick. ``top_down`` (n,) adds further V^T cues (the call-back of 5.4.1);
+        ``word`` (n,) is the linguistic cue V^T_word (:func:`word_cue`; None: no word heard)."""
         V_C = contrast_units(frame, self.cfg.skin_contrast)
         V_T = np.zeros(len(frame.object_ids))
         g = gaze_target(frame, self.cfg.gaze_cone) if self.cfg.caretaker_gaze else NO_FOCUS
@@ -105,7 +128,8 @@ class Attention:
         if top_down is not None:
             V_T = np.maximum(V_T, top_down)
         visible = np.asarray(frame.visible, bool)
-        V_SA = np.where(visible, F(self.argument(V_C, V_T) - self.V_I), 0.0)  # eq. 9
+        V_T_word = None if word is None else np.clip(np.asarray(word, float), 0.0, 1.0)
+        V_SA = np.where(visible, F(self.argument(V_C, V_T, V_T_word) - self.V_I), 0.0)  # eq. 9
         V_SA_O = np.zeros(len(frame.object_ids))
         dt = frame.t - self._t_prev if np.isfinite(self._t_prev) else 0.0  # [s]
         self._t_prev = frame.t
@@ -126,5 +150,5 @@ class Attention:
             n = max(n, 1)
         for k in range(n):
             self.V_I = F_mem((impulse if k == 0 else 0.0) + tau * self.V_I)  # eq. 7
-        return AttentionState(frame.t, V_C, V_T, V_SA, V_SA_O, self.V_I.copy(), self.focus)
+        return AttentionState(frame.t, V_C, V_T, V_SA, V_SA_O, self.V_I.copy(), self.focus, V_T_word)
 

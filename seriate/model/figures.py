@@ -2,7 +2,9 @@
 
 - :func:`attention_figure` (Figure 3): for the objects that competed for the focus, the
   saliency output V^SA-O (the focus) against the activation of the inhibitory unit V^I over time;
-  ticks where the caretaker's gaze points at the object (V^T = 1) are marked with arrows.
+  ticks where the caretaker's gaze points at the object (V^T = 1) are marked with arrows; the
+  linguistic cue V^T_word (the heard words' reference, issue 16), where the trace has it, is
+  drawn as a dashed line, and the time the words were heard (``trace["heard"]``) is shaded.
 - :func:`structure_figure` (Figure 4): the cell assemblies from left to right in order of
   construction, visible ones at the bottom, hidden ones above, and their precedence links, the
   darker the stronger.
@@ -92,6 +94,11 @@ def attention_figure(structure: LearnedStructure, path: str | Path, objects: lis
         if gazed.size:
             marks = gazed[:: max(1, gazed.size // 12)]
             ax.plot(marks, np.full(marks.size, 1.12), "v", color="k", ms=5, label="caretaker's gaze on it ($V^T$ = 1)")
+        V_word = tr.get("V_T_word") if hasattr(tr, "get") else None
+        if V_word is not None and len(V_word) == len(tr["t"]) and np.any(V_word[sel, i] > 0):
+            ax.plot(t, V_word[sel, i], "--", color="tab:red", lw=1.2, label="word cue $V^T_{word}$ (eqs. 4-5)")
+        for k, (a, b) in enumerate(tr.get("heard", ()) if hasattr(tr, "get") else ()):
+            ax.axvspan(a, b, color="tab:red", alpha=0.08, lw=0, label="words heard" if k == 0 else None)
         ax.set_ylim(0, 1.25)
         ax.set_yticks([0, 0.5, 1])
         ax.set_ylabel("activity", fontsize=8)

@@ -25,6 +25,7 @@ SUBCOMMANDS: dict[str, str] = {
     "sweep": "seriate.commands.sweep",
     "words": "seriate.commands.words",
     "view": "seriate.commands.view",
+    "instruct": "seriate.commands.instruct",
 }
 
 

@@ -69,3 +69,39 @@ def test_gaze_at_a_point_behind_the_head_turns_towards_it():
     out = ctl.solve_to(Targets(gaze_point=point), q0, max_steps=400)
     assert axis_angle_to(robot, out.q, EYES[0], point) < before - 1.0  # turned by more than 1 rad
     assert out.status in (Status.DONE, Status.UNREACHABLE)
+
+
+def _tilt(robot, q, eye) -> float:
+    """[rad] the image horizontal's (-Y of the eye frame) angle to the world's horizontal plane."""
+    return float(np.arcsin(np.clip(robot.frame_pose(q, eye)[1][2, 1], -1.0, 1.0)))
+
+
+def test_the_horizon_task_keeps_the_image_level_while_gazing():
+    """horizon_cost: the roll about the optical axis the gaze leaves free levels each eye's image
+    (tasks.horizon_task); its Jacobian matches a finite difference; off, the tilt is left as it was."""
+    import pinocchio as pin
+
+    from seriate.control.config import ControlConfig
+    from seriate.control.tasks import horizon_task
+
+    rng = np.random.default_rng(0)
+    R, J6, dq = pin.exp3(rng.normal(size=3)), rng.normal(size=(6, 5)), 1e-6 * rng.normal(size=5)
+    e, J, tilt = horizon_task(R, J6)
+    assert e[0] == pytest.approx(-R[2, 1]) and tilt == pytest.approx(np.arcsin(R[2, 1]))
+    assert (J @ dq)[0] == pytest.approx((pin.exp3(J6[3:] @ dq) @ R)[2, 1] - R[2, 1], rel=1e-4)
+
+    robot = RobotModel.from_urdf(urdf_dir() / CHILD_FILE)
+    q0 = np.clip(np.zeros(robot.model.nq), robot.q_min, robot.q_max)
+    q0[robot.model.joints[robot.model.getJointId("torso_roll")].idx_q] = 0.3  # [rad] leaning (not controlled)
+    centre = 0.5 * (robot.frame_pose(q0, EYES[0])[0] + robot.frame_pose(q0, EYES[1])[0])
+    point = centre + np.array([0.4, 0.15, -0.35])  # down on the table, to the side
+    level = QPController(robot, GAZE_JOINTS, eye_frames=EYES)
+    free = QPController(robot, GAZE_JOINTS, eye_frames=EYES, config=ControlConfig(horizon_cost=0.0))
+    q_level, q_free = q0.copy(), q0.copy()
+    for _ in range(300):
+        q_level = level.step(q_level, Targets(gaze_point=point), DT).q
+        q_free = free.step(q_free, Targets(gaze_point=point), DT).q
+    for eye in EYES:
+        assert axis_angle_to(robot, q_level, eye, point) < 1e-2  # the gaze is still on the point
+        assert abs(_tilt(robot, q_level, eye)) < np.radians(2.0)
+        assert abs(_tilt(robot, q_free, eye)) > np.radians(10.0)  # the image tilts with the torso

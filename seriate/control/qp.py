@@ -5,8 +5,9 @@ Each step solves, over the step ``Delta_q`` [rad] of the controlled joints::
     minimise   sum_tasks |cost_i (J_i Delta_q - gain e_i)|^2 + posture + mu |Delta_q|^2
     subject to lb <= Delta_q <= ub          (joint position and velocity limits, limits.py)
 
-with tasks for the hand position, the hand orientation and the gaze of one or more eyes
-(tasks.py) and Levenberg-Marquardt damping ``mu = lm_damping * sum |cost_i gain e_i|^2 + damping``
+with tasks for the hand position, the hand orientation and the gaze of one or more eyes (each
+eye's horizon kept level while it gazes: ``horizon_cost``) (tasks.py) and Levenberg-Marquardt
+damping ``mu = lm_damping * sum |cost_i gain e_i|^2 + damping``
 (Sugihara 2011, as pink's ``lm_damping``): far from a target the step shrinks, so an unreachable
 target settles at the closest reachable point instead of oscillating. Each step's QP is first
 solved exactly by a warm-started active set (box_qp.py: the last step's set of joints on a bound,
@@ -41,7 +42,8 @@ from .limits import outside, step_box_into
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
-from .tasks import axis_task, gaze_angle, gaze_task, orientation_task, rotation_angle, rotation_problem
+from .tasks import (axis_task, gaze_angle, gaze_task, horizon_task, orientation_task, rotation_angle,
+                    rotation_problem)
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
@@ -124,7 +126,8 @@ class QPController(KinematicSolver):
         self._H_diag = self._H.reshape(-1)[:: n + 1]  # a view of H's diagonal
         self._targets_key: tuple | None = None  # values of the targets last validated
         gain = cfg.task_gain
-        self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2 for k in ("position", "orientation", "gaze", "posture")}
+        self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2
+                    for k in ("position", "orientation", "gaze", "horizon", "posture")}
         self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)[:, None]  # pose rows
         self._cost6_gain = self._cost6[:, 0] * cfg.task_gain
         self._k_posture = -self._w2["posture"] * gain  # c = k (q_ref - q) for the posture task
@@ -304,6 +307,10 @@ class QPController(KinematicSolver):
                 e, J, _ = gaze_task(*k, gp)
                 E0 += _add_task(H, c, first, w2["gaze"], gain, e, J)
                 first = False
+            if w2["horizon"]:  # each image's horizontal level (the roll gaze leaves free); a
+                for k in kin[self._first_eye:]:  # regulariser like posture: not in the LM damping
+                    e, J, _ = horizon_task(k[1], k[2])
+                    _add_task(H, c, False, w2["horizon"], gain, e, J)
         if first:
             H.fill(0.0)
         mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt

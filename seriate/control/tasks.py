@@ -111,6 +111,19 @@ def gaze_angle(o: np.ndarray, R: np.ndarray, g: np.ndarray, axis: int = 0) -> fl
     return math.atan2(math.sqrt(float(s @ s)), float(a @ r))
 
 
+def horizon_task(R: np.ndarray, J6: np.ndarray, axis: int = 1) -> tuple[np.ndarray, np.ndarray, float]:
+    """Horizon: keep the image's horizontal axis level (column ``axis`` of the eye rotation ``R``;
+    the humanoids' eyes: +X optical axis, +Z image up, so image right = X x Z = -Y, column 1).
+
+    The gaze task leaves the roll about the optical axis free; this uses that freedom to bring
+    the axis' world z-component h_z to 0. Returns the error (1,) [-] (-h_z), its Jacobian (1, n)
+    (dh_z/dt = (h x e_z) . omega, from the rotation rows of J6) and the tilt asin(h_z) [rad].
+    """
+    h0, h1, h2 = R[:, axis].tolist()
+    J = (h1 * J6[3] - h0 * J6[4])[None, :]
+    return np.array((-h2,)), J, math.asin(max(-1.0, min(1.0, h2)))
+
+
 def posture_task(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """Error [rad] (n,) from the controlled joints ``q`` to the posture ``q_ref``; Jacobian = I."""
     return q_ref - q

@@ -5,8 +5,8 @@ The CI test runs one demonstration (seed 0) and checks the structure, the order 
 move's steps and that the caretaker's hand visibly turns when it shapes. The acceptance (the
 whole order, at least 19 of 20 seeds, through the cameras; the ground truth of the same
 demonstrations is reported alongside) takes about 90 s (three minutes on a busy machine):
-``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``, on seeds 300-319 (held out:
-never used for tuning); ``SERIATE_SEED_BASE=0`` runs seeds 0-19 instead (the tuning seeds).
+``SERIATE_LIVE_SEEDS=20 pytest tests/test_model_live.py -k seeds -s``, on seeds 400-419 (held out:
+never used for tuning; 300-319 were used to diagnose seeds 315 and 317); ``SERIATE_SEED_BASE=0`` runs seeds 0-19 instead (the tuning seeds).
 Measured: docs/model.md.
 """
 
@@ -20,7 +20,7 @@ import pytest
 from seriate.config import load_config
 from seriate.model import PAPER_KINDS, ModelConfig, observe
 
-SEED_BASE = int(os.environ.get("SERIATE_SEED_BASE", "300"))  # first acceptance seed: held out (docs/model.md)
+SEED_BASE = int(os.environ.get("SERIATE_SEED_BASE", "400"))  # first acceptance seed: held out (docs/model.md)
 MIN_SHAPING = math.radians(30.0)  # [rad] least wrist turn about the forearm when shaping the hand
 
 

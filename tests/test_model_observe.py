@@ -167,3 +167,35 @@ def test_a_distinct_feature_event_assembly_for_each_place():
     assert ca.made_since_structure(mem, "shape", np.array([0.01, 0.0, 0.0]))
     assert not ca.made_since_structure(mem, "shape", np.array([0.3, 0.0, 0.0]))
     assert not ca.made_since_structure(mem, "reach", np.zeros(3))
+
+
+def test_an_event_gathers_what_follows_until_the_focus_consumes_it():
+    """A hand sets off (motion), and its wrist turn (rotation) comes after the set-off's
+    event_window closed but before the focus came back to it: the turn is part of the same
+    event, which is read as the hand's shaping (camera seed 317 lost it: a reach, no shape)."""
+    from seriate.model.observer import Observer, event_kind
+    from seriate.model.recognition import EV_FEATURE, F_MOTION, F_ROTATION
+
+    cfg = ModelConfig()
+    obs = Observer(cfg, ("caretaker.left_hand",), ("hand",), record=False)
+
+    def rec(feature):
+        fe = np.zeros((1, 5), bool)
+        if feature is not None:
+            fe[0, feature] = True
+        return types.SimpleNamespace(events=np.array([EV_FEATURE if feature is not None else 0]),
+                                     feature_events=fe, net=np.array([0]))
+
+    window = cfg.recognition.event_window
+    obs._register_events(rec(F_MOTION), 1.0)  # the set-off opens the event
+    obs._register_events(rec(None), 1.0 + window / 2)
+    obs._register_events(rec(F_ROTATION), 1.0 + 1.5 * window)  # after the window: still pending
+    assert obs.pending_t[0] == 1.0  # one event, due at its onset + event_window
+    feats = obs.pending_features[[0]]
+    assert feats[0, F_MOTION] and feats[0, F_ROTATION]
+    assert event_kind(int(obs.pending_cause[0]), feats, np.array([True]), np.array([False]),
+                      np.array([True])) == "shape"
+    # an event the focus never consumes is forgotten after event_memory, and the next one opens anew
+    later = 1.0 + cfg.recognition.event_memory + 0.1
+    obs._register_events(rec(F_MOTION), later)
+    assert obs.pending_t[0] == later and not obs.pending_features[0, F_ROTATION]

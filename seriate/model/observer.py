@@ -152,7 +152,8 @@ class Observer:
 
     def _register_events(self, rec: Recognition, t: float) -> None:
         """Integrate each object's events: an event opens at its onset and gathers the causes and
-        features of the events that follow within ``event_window``."""
+        features of the events that follow until it is consumed; it is due ``event_window`` after
+        its onset."""
         cfg = self.cfg.recognition
         ev = (rec.events != 0) & (rec.net != OUTSIDE)
         stale = self.pending_t < t - cfg.event_memory
@@ -161,10 +162,11 @@ class Observer:
         self.pending_t[stale] = -np.inf
         opening = ev & (self.pending_t == -np.inf)
         self.pending_t[opening] = t
-        structural = (rec.events & (EV_CONTACT | EV_SEPARATION | EV_DISAPPEAR)) != 0
-        gather = ev & ((t - self.pending_t <= cfg.event_window) | structural)  # never lose a meeting
-        self.pending_cause[gather] |= rec.events[gather]
-        self.pending_features[gather] |= rec.feature_events[gather]
+        # an open event gathers what follows until the focus consumes it: a change that arrives
+        # after its window closed (a wrist turn as the hand sets off) is part of the same event,
+        # whose CA copies the state when it is made
+        self.pending_cause[ev] |= rec.events[ev]
+        self.pending_features[ev] |= rec.feature_events[ev]
 
     def _focus_region(self, rec: Recognition, f: int) -> np.ndarray:
         """(n,) bool: the objects the focus covers: the focused object's subnetwork and every

@@ -134,6 +134,11 @@ def test_view_refuses_a_folder_without_a_recording(tmp_path, capsys):
 
     assert main(["view", str(tmp_path)]) == 2
     assert "no episode.rrd" in capsys.readouterr().err
+    (tmp_path / "mcs-seed0").mkdir()  # an experiment's folder: its episodes' recordings are named
+    (tmp_path / "mcs-seed0" / "episode.rrd").write_bytes(b"")
+    assert main(["view", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mcs-seed0" in err[0]
     assert main(["view", str(tmp_path / "nowhere")]) == 2
     assert main(["view", "--web", "--port", "70000", str(tmp_path)]) == 2
 

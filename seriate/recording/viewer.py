@@ -78,11 +78,17 @@ def _disabled(cfg: Path) -> bool:
 
 
 def find_recording(target: str | Path) -> Path:
-    """``target`` is a run folder holding episode.rrd, or an .rrd file."""
+    """``target`` is a run folder holding episode.rrd, or an .rrd file. An experiment's folder
+    (``seriate experiment --figures --rerun``: one per episode folder) is refused naming them."""
     p = Path(target)
     if p.is_dir():
         p = p / RECORDING_FILE
         if not p.is_file():
+            inner = sorted(q.parent.name for q in Path(target).glob(f"*/{RECORDING_FILE}"))
+            if inner:
+                more = f" (and {len(inner) - 3} more)" if len(inner) > 3 else ""
+                raise SeriateError(f"no {RECORDING_FILE} in {str(target)!r}, but in its episode folders "
+                                   f"{', '.join(inner[:3])}{more}: seriate view {Path(target) / inner[0]}")
             raise SeriateError(f"no {RECORDING_FILE} in {str(target)!r}: record one with "
                                f"'seriate demo --rerun --out {target}'")
         return p

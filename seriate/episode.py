@@ -113,7 +113,7 @@ class EpisodeResult:
              "complete": self.complete, "actions": self.actions_text(), "structure": self.structure_text(),
              "simulated_time": round(self.simulated_time, 3), "wall_time": round(self.timings.total, 3),
              "error": self.error}
-        r.update(self.counts.as_row())
+        r.update(self.counts.as_row(with_chance=True))
         return r
 
 

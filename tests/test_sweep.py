@@ -450,3 +450,29 @@ def test_report_figures_along_axes(tmp_path, capsys):
     mcs4 = [p for p in points if p["retrieval_model"] == "mcs" and p["cups"] == "4"][0]
     assert (mcs4["complete"], mcs4["episodes"], mcs4["acts"]) == ("1.0000", "3", "3.000")
     assert float(mcs4["complete_lo"]) < 1.0 == float(mcs4["complete_hi"])
+
+
+def test_lift_against_chance_in_results_points_and_table():
+    """results.csv carries each criterion's chance; points.csv and the table its lift with a
+    bootstrap interval: fits over the count expected if choices were drawn among the possible ones."""
+    def data(seed, prox, chance_prox, outcome="ok"):
+        row = {"acts": 2, "complete": True, "pairing": 2, "pot": 0, "subassembly": 0,
+               "proximity": prox, "contiguity": 1, "size": 0,
+               "chance_proximity": chance_prox, "chance_contiguity": 1.0, "chance_size": 0.5}
+        return {"row": row, "point": [("model.x", 1)], "outcome": outcome, "seed": seed, "key": f"k{seed}"}
+
+    rows = [R.episode_row(["model.x"], data(s, p, c)) for s, p, c in ((0, 2, 0.5), (1, 1, 0.5), (2, 2, 1.0))]
+    assert rows[0]["chance_proximity"] == 0.5 and rows[2]["chance_size"] == 0.5
+    assert "chance_proximity" in R.EPISODE_COLUMNS
+    (p,) = R.point_rows(["model.x"], rows)
+    assert float(p["lift_proximity"]) == pytest.approx(5 / 2.0)  # 5 fitting, 2.0 expected
+    assert float(p["lift_contiguity"]) == pytest.approx(1.0)
+    assert float(p["lift_size"]) == pytest.approx(0.0)
+    lo, hi = float(p["lift_proximity_lo"]), float(p["lift_proximity_hi"])
+    assert lo <= 2.5 <= hi and lo < hi
+    assert {"lift_proximity", "lift_size_hi"} <= set(R.point_columns(["model.x"]))
+    assert "lift proximity [95% CI]" in R.table(["model.x"], [p]) and "2.500 [" in R.table(["model.x"], [p])
+    # an episode without chance columns (a result of an older version) is left out of the lift
+    old = R.episode_row(["model.x"], {**data(3, 2, 0.5), "row": {"acts": 2, "proximity": 2}})
+    (p2,) = R.point_rows(["model.x"], rows + [old])
+    assert p2["lift_proximity"] == p["lift_proximity"]

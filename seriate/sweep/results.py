@@ -3,12 +3,14 @@ point, means with 95 % confidence intervals) and the table printed on stdout.
 
 Per episode: every swept value, the seed, whether the child completed the seriation, its
 combining acts by method (pairing, pot, subassembly) and each choice's criteria (proximity,
-contiguity, size) as counts and as shares of its acts, the wall time and the error. An episode
+contiguity, size) as counts and as shares of its acts, each criterion's chance (the acts' summed
+shares of the possible choices that fit it, ``seriate.analysis.chance``), the wall time and the error. An episode
 whose task raised (``outcome`` "exception") has no counts and is left out of the means.
 
 Per point: completion as a share of episodes with its Wilson 95 % interval; method and criterion
 shares pooled over the point's combining acts with the Wilson interval over acts (acts of one
-episode are not independent, so these intervals are on the narrow side); mean acts and wall time
+episode are not independent, so these intervals are on the narrow side); each criterion's lift
+(observed / chance) with a bootstrap 95 % interval over episodes; mean acts and wall time
 with Student's t 95 % interval over episodes.
 """
 
@@ -20,12 +22,12 @@ import math
 import os
 from pathlib import Path
 
-from ..analysis import CRITERIA, METHODS
+from ..analysis import CRITERIA, METHODS, lift
 
 RESULTS_FILE = "results.csv"
 POINTS_FILE = "points.csv"
 EPISODE_COLUMNS = ("seed", "outcome", "complete", "acts", *METHODS, *CRITERIA,
-                   *(f"{c}_share" for c in CRITERIA), "demo_ok", "simulated_time", "wall_time",
+                   *(f"{c}_share" for c in CRITERIA), *(f"chance_{c}" for c in CRITERIA), "demo_ok", "simulated_time", "wall_time",
                    "error", "actions", "structure", "key")
 TIMING_COLUMNS = ("wall_time",)  # differ between runs; everything else is deterministic
 
@@ -77,6 +79,9 @@ def episode_row(axis_names: list[str], data: dict) -> dict:
         out[k] = int(row.get(k, 0) or 0) if ok else ""
     for c in CRITERIA:
         out[f"{c}_share"] = (round(out[c] / acts, 4) if acts else "") if ok else ""
+    for c in CRITERIA:  # the acts' summed chance shares: lift = count / chance (analysis.chance)
+        ch = row.get(f"chance_{c}", "")
+        out[f"chance_{c}"] = round(float(ch), 4) if ok and ch not in ("", None) else ""
     out.update(demo_ok=row.get("demo_ok", "") if ok else "", simulated_time=row.get("simulated_time", ""),
                wall_time=data.get("wall_time", ""), error=data.get("error", ""),
                actions=row.get("actions", ""), structure=row.get("structure", ""), key=data.get("key", ""))
@@ -133,6 +138,10 @@ def point_rows(axis_names: list[str], rows: list[dict]) -> list[dict]:
             c = sum(int(r[k] or 0) for r in good)
             lo, hi = wilson(c, acts)
             p.update({k: _fmt(c / acts if acts else math.nan, 4), f"{k}_lo": _fmt(lo, 4), f"{k}_hi": _fmt(hi, 4)})
+        lifts = lift([r for r in good if all(r.get(f"chance_{c}") not in ("", None) for c in CRITERIA)])
+        for c in CRITERIA:  # observed / chance, bootstrap 95 % interval over episodes
+            lf = lifts[c]
+            p.update({f"lift_{c}": _fmt(lf.lift, 3), f"lift_{c}_lo": _fmt(lf.lo, 3), f"lift_{c}_hi": _fmt(lf.hi, 3)})
         m, mlo, mhi = mean_ci([float(r["wall_time"]) for r in rs if r.get("wall_time") not in ("", None)])
         p.update(wall_time=_fmt(m, 2), wall_time_lo=_fmt(mlo, 2), wall_time_hi=_fmt(mhi, 2))
         out.append(p)
@@ -144,6 +153,8 @@ def point_columns(axis_names: list[str]) -> list[str]:
             "acts", "acts_lo", "acts_hi"]
     for k in (*METHODS, *CRITERIA):
         cols += [k, f"{k}_lo", f"{k}_hi"]
+    for c in CRITERIA:
+        cols += [f"lift_{c}", f"lift_{c}_lo", f"lift_{c}_hi"]
     return cols + ["wall_time", "wall_time_lo", "wall_time_hi"]
 
 
@@ -153,18 +164,26 @@ def write_points(folder: Path, axis_names: list[str], points: list[dict]) -> Pat
     return path
 
 
+def _lift_cell(p: dict, c: str) -> str:
+    v = p.get(f"lift_{c}") or ""
+    return f"{v} [{p.get(f'lift_{c}_lo') or '-'}, {p.get(f'lift_{c}_hi') or '-'}]" if v else "-"
+
+
 def table(axis_names: list[str], points: list[dict]) -> str:
     """One line per parameter point: episodes, completion [95 % CI], method and criterion shares."""
-    heads = [*axis_names, "n", "err", "complete [95% CI]", "acts", *METHODS, *CRITERIA]
+    heads = [*axis_names, "n", "err", "complete [95% CI]", "acts", *METHODS, *CRITERIA,
+             *(f"lift {c} [95% CI]" for c in CRITERIA)]
     lines = []
     for p in points:
         ci = f"{p['complete'] or '-'} [{p['complete_lo'] or '-'}, {p['complete_hi'] or '-'}]"
         lines.append([*(str(p[a]) for a in axis_names), str(p["episodes"]), str(p["failed"]),
-                      ci, p["acts"] or "-", *((p[k] or "-")[:4] for k in (*METHODS, *CRITERIA))])
+                      ci, p["acts"] or "-", *((p[k] or "-")[:4] for k in (*METHODS, *CRITERIA)),
+                      *(_lift_cell(p, c) for c in CRITERIA)])
     widths = [max(len(h), *(len(r[i]) for r in lines)) if lines else len(h) for i, h in enumerate(heads)]
     fmt = lambda cells: "  ".join(c.rjust(w) if i >= len(axis_names) else c.ljust(w)  # noqa: E731
                                   for i, (c, w) in enumerate(zip(cells, widths)))
     out = [fmt(heads)] + [fmt(r) for r in lines]
-    out.append("shares: of the point's combining acts (methods) and choices (criteria); err: episodes "
-               "whose task raised (left out of the means)")
+    out.append("shares: of the point's combining acts (methods) and choices (criteria); lift: choices "
+               "fitting the criterion over those expected by chance in the same world states (> 1: the "
+               "criterion drives the choice); err: episodes whose task raised (left out of the means)")
     return "\n".join(out)

@@ -31,6 +31,10 @@ class WordsConfig:
         0.0, lo=0.0, hi=600.0, unit="s",
         doc="time constant of the word units' memory; 0: the model's CA decay (model.assemblies.tau)",
     )
+    recall_threshold: float = param(
+        0.059, lo=0.0, hi=1.0,
+        doc="a heard word cues an object's attention (V^T, eq. 5) only where its response exceeds this (eq. 15's H)",
+    )
 
 
 @dataclass

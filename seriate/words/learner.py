@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.units import F_mem
+from ..model.units import F_mem, H_threshold
 from .config import WordsConfig
 from .errors import ChildFileError
 from .perception import WORD_FEATURES
@@ -83,8 +83,11 @@ class WordLearner:
         self._C = np.zeros((S, 0, 0))  # [s] word x object
         self._C0 = np.zeros((S, 0))  # [s] object
         self._U = np.zeros((S, 0, _NF * 3))  # the external units they were accumulated with
+        self._Ukey: list[list] = [[] for _ in range(S)]  # one child's _U[0, l] as bytes (None: unknown)
+        self._views = None  # one child's per-column views of A and C (_step_one)
         self.V = np.zeros((S, 0))  # word units
         self.heard_until = np.zeros((S, 0))  # [s]
+        self._hearing_until = -np.inf  # [s] the latest heard_until: no word is heard after it
         self.add_objects(object_ids)
         self.add_words(words)
 
@@ -114,6 +117,8 @@ class WordLearner:
             self._C = np.concatenate([self._C, np.zeros((S, len(self.words), k))], axis=2)
             self._C0 = np.concatenate([self._C0, np.zeros((S, k))], axis=1)
             self._U = np.concatenate([self._U, np.full((S, k, _NF * 3), np.nan)], axis=1)
+            for keys in self._Ukey:
+                keys += [None] * k
         return np.array([self.object_ids.index(o) for o in object_ids], int)
 
     # --- hearing and learning ---------------------------------------------------------------
@@ -122,6 +127,8 @@ class WordLearner:
         word_index = np.broadcast_to(np.asarray(word_index, int), (self.S,))
         s = np.flatnonzero(word_index >= 0)
         self.heard_until[s, word_index[s]] = t + self.cfg.word_duration
+        if len(s):
+            self._hearing_until = max(self._hearing_until, t + self.cfg.word_duration)
 
     def step(self, t: float, dt: float, tau: float, V_SA_O: np.ndarray, V_OR: np.ndarray,
              V_E: np.ndarray, columns: np.ndarray | None = None, learn: bool = True) -> None:
@@ -130,12 +137,15 @@ class WordLearner:
         V_SA_O, V_OR: (S, n') of the perceived objects; V_E: (S, n', 3, 3); ``columns`` maps
         them to the learner's object units (default: the same order).
         """
-        h = (t < self.heard_until).astype(float)
-        self.V = F_mem(h + tau * self.V)  # eq. 14's form
+        V = self.V  # eq. 14's form, in place: V = F_mem(h + tau V), h = 1 while heard
+        np.multiply(V, tau, out=V)
+        if t < self._hearing_until:  # else h = 0 for every word
+            np.add(V, t < self.heard_until, out=V)
+        np.tanh(V, out=V)
         if not learn or not self.words:
             return
         if self.S == 1:  # one child: the same rule on views (a few small operations per tick)
-            self._step_one(dt, V_SA_O[0], V_OR[0], V_E[0], columns)
+            self._step_one(dt, V_SA_O, V_OR, V_E, columns)
             return
         has = V_SA_O.max(axis=1) > 0
         if not has.any():
@@ -156,19 +166,28 @@ class WordLearner:
         self._C0[s, col] += dt
 
     def _step_one(self, dt: float, V_SA_O: np.ndarray, V_OR: np.ndarray, V_E: np.ndarray, columns) -> None:
-        f = int(np.argmax(V_SA_O))  # the focus (eq. 6)
-        if not V_SA_O[f] > 0:
+        """step() of one child: V_SA_O, V_OR (1, n'), V_E (1, n', 3, 3); on per-column views of
+        A and C kept while the arrays stay the same (a few small operations per tick)."""
+        f = int(V_SA_O.argmax())  # the focus (eq. 6)
+        if not V_SA_O[0, f] > 0:
             return
         c = f if columns is None else int(columns[f])
-        V = self.V[0]
-        A = self.A[0, :, c]  # a view: updated in place
-        A += (self.cfg.eta * dt * (V_OR[f] - V @ A)) * V
-        x = V_E[f].reshape(-1)
-        if not (self._U[0, c] == x).all():
-            self._fold(np.zeros(1, int), np.array([c]))
-            self._U[0, c] = x
-        self._C[0, :, c] += dt * V
-        self._C0[0, c] += dt
+        views = self._views
+        if views is None or views[0] is not self.A or views[1] is not self._C or views[2] is not self.V:
+            n = len(self.object_ids)
+            views = self._views = (self.A, self._C, self.V, self.V[0], self._C0[0], self._Ukey[0],
+                                   [self.A[0, :, l] for l in range(n)], [self._C[0, :, l] for l in range(n)])
+        V, C0, keys, A = views[3], views[4], views[5], views[6][c]
+        A += (self.cfg.eta * dt * (float(V_OR[0, f]) - float(V @ A))) * V  # eq. 11's error rule, in place
+        x = V_E[0, f]
+        key = x.tobytes()  # the attended object's units, compared as bytes (as == would, NaN aside)
+        if key != keys[c]:
+            if not (self._U[0, c] == x.reshape(-1)).all():
+                self._fold(np.zeros(1, int), np.array([c]))
+                self._U[0, c] = x.reshape(-1)
+            keys[c] = key
+        views[7][c] += dt * V  # co-activity this tick [s]
+        C0[c] += dt
 
     def _fold(self, s: np.ndarray, col: np.ndarray) -> None:
         """B_wu += C_wl a_u(l), m_w += C_wl (and B0, m0) for children s at object units col (one
@@ -247,6 +266,12 @@ class WordLearner:
         u = value_units(V_E.reshape(-1, _NF, 3)).reshape(self.S, -1, _NU)  # (S, n', 45)
         match = np.einsum("swu,snu->swn", self.lift(), u) / (3 * _NF)  # in [0, mean selectivity]
         return A + a[..., None] * match
+
+    def top_down(self, R: np.ndarray) -> np.ndarray:
+        """The top-down cue V^T (eq. 5) of responses R: H(R, theta) (eq. 15's threshold), R clipped
+        to [0, 1], theta = ``words.recall_threshold``: a word too weakly bound evokes nothing, and
+        the attention is left to the objects' own saliency."""
+        return H_threshold(np.clip(R, 0.0, 1.0), self.cfg.recall_threshold)
 
     def response(self, V_E: np.ndarray, columns: np.ndarray, words=None) -> np.ndarray:
         """(S, n') R of the active word units (or of ``words``' units at 1) on those objects."""

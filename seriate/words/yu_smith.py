@@ -198,7 +198,7 @@ def run_condition(condition: str, N: int, K: int, seed: int, source: str = "grou
             for i in range(test_ticks):
                 learner.step(t, dt, tau, None, None, None, learn=False)
                 R = np.einsum("sw,swn->sn", learner.V, referents)  # the heard word's cue on each object
-                cue = np.where(perception.visible, np.clip(R, 0.0, 1.0), 0.0)
+                cue = np.where(perception.visible, learner.top_down(R), 0.0)  # eq. 5 with eq. 15's H
                 V_SA_O, _, _ = perception.step(t, top_down=cue)
                 if i < hear_ticks:
                     dwell += V_SA_O

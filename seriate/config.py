@@ -24,6 +24,7 @@ from .robota_driver.config import RobotaConfig
 from .speech.config import SpeechConfig
 from .vision.config import CameraConfig
 from .world.config import DemoConfig, WorldConfig
+from .words.config import WordsConfig
 
 
 @dataclass
@@ -37,6 +38,7 @@ class Config:
     retrieval: RetrievalConfig = section(RetrievalConfig)
     imitation: ImitationConfig = section(ImitationConfig)
     speech: SpeechConfig = section(SpeechConfig)
+    words: WordsConfig = section(WordsConfig)
 
     def to_dict(self) -> dict[str, Any]:
         return to_dict(self)

@@ -36,11 +36,15 @@ def add_arguments(parser) -> None:
                     help="the child's frames: its eye camera on a PyBullet table, or ground truth (fast)")
     ys.add_argument("--seed", type=int, default=0, help="seed of the subjects (objects, words, trial orders)")
     ys.add_argument("--out", required=True, metavar="DIR", help="folder for trials.csv, the chart and the children")
+    ys.add_argument("--config", default=None, metavar="FILE",
+                    help="TOML configuration: the child's [words] and [model] sections (default: the defaults)")
     le = sub.add_parser("learn", help="the child watches a recorded stream while hearing utterances")
     le.add_argument("--stream", required=True, metavar="FEATURES.npz", help="a stream of seriate record")
     le.add_argument("--utterances", required=True, metavar="FILE.json",
                     help='JSON list of {"t": seconds, "words": ["look", "the", "red", "cup"]}')
     le.add_argument("--child", required=True, metavar="FILE", help="the child's learned state (read if it exists, written)")
+    le.add_argument("--config", default=None, metavar="FILE",
+                    help="TOML configuration: the child's [words] and [model] sections (default: the defaults)")
     sh = sub.add_parser("show", help="a child's lexicon: each word, what it is bound to, how strongly")
     sh.add_argument("--child", required=True, metavar="FILE", help="a child file written by yu-smith or learn")
 
@@ -61,8 +65,11 @@ def _yu_smith(args) -> int:
     from ..words.errors import WordsError
     from ..words.yu_smith import CONDITIONS, HUMAN, check_request, run_condition
 
+    from ..config import load_config
+
     conditions = _parse_conditions(args.conditions)
     check_request(conditions, args.alternatives, args.subjects, 18)
+    cfg = load_config(args.config)  # the child's defaults: the [words] and [model] sections
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -77,7 +84,8 @@ def _yu_smith(args) -> int:
     with csv_path.open("w", newline="") as fh:
         writer = None
         for c in conditions:
-            r = run_condition(c, N, K, args.seed, source=args.source)
+            r = run_condition(c, N, K, args.seed, source=args.source, words_cfg=cfg.words, model_cfg=cfg.model,
+                              camera_cfg=cfg.camera)
             results.append(r)
             s = summary[c] = r.summary()
             human = f"{HUMAN[c]:.2f}" if K == 4 else "-"
@@ -123,26 +131,27 @@ def _chart(path: Path, summary: dict, K: int, human: dict) -> None:
 
 
 def _learn(args) -> int:
+    from ..config import load_config
     from ..vision.stream import load_stream
     from ..words.child import listen_and_watch, load_utterances
-    from ..words.config import WordsConfig
     from ..words.learner import WordLearner
 
+    cfg = load_config(args.config)  # the child's defaults: the [words] and [model] sections
     utterances = load_utterances(args.utterances)
     frames = load_stream(args.stream)
     path = Path(args.child)
-    learner = WordLearner.load(path, WordsConfig()) if path.exists() else None
-    learner = listen_and_watch(frames, utterances, learner)
+    learner = WordLearner.load(path, cfg.words) if path.exists() else None
+    learner = listen_and_watch(frames, utterances, learner, model_cfg=cfg.model, words_cfg=cfg.words)
     learner.save(path)
     print(f"child saved to {path}: {len(learner.words)} words, {len(learner.object_ids)} objects")
     return 0
 
 
 def _show(args) -> int:
-    from ..words.config import WordsConfig
+    from ..config import load_config
     from ..words.learner import WordLearner
 
-    learner = WordLearner.load(args.child, WordsConfig())
+    learner = WordLearner.load(args.child, load_config().words)
     print(f"{args.child}: {len(learner.words)} words, {len(learner.object_ids)} objects")
     print(f"{'word':<12} {'strength':>8} {'share':>6}  {'bound to (OR units)':<40} "
           f"{'selectivity colour/size/shape':<30}")

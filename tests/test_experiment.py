@@ -47,7 +47,7 @@ def small_episode(model: str, seed: int, n: int = 4, calls: list | None = None) 
     c = summarise(acts)
     complete = states[-1].chain_in_order([f"cup{k}" for k in range(n)])
     return {"model": model, "seed": seed, "n_cups": n, "rescramble": False, "complete": complete,
-            **c.as_row(), "actions": "; ".join(a.target + "->" + a.recipient for a in acts),
+            **c.as_row(with_chance=True), "actions": "; ".join(a.target + "->" + a.recipient for a in acts),
             "structure": "", "simulated_time": 1.0, "wall_time": 0.0, "error": ""}
 
 
@@ -129,6 +129,14 @@ def test_tables_give_frequencies():
     fwd = [b for b in blocks if b.startswith("forward")][0]
     assert [line for line in fwd.splitlines() if "method pairing" in line][0].split()[-1] == "1.00"
     assert [line for line in fwd.splitlines() if "complete seriation" in line][0].split()[-1] == "0.00"
+    # each criterion beside its chance in the same world states, and the lift with its interval:
+    # every mcs act nests cup k into cup k+1 (the next size up), which few possible choices do
+    size = [line for line in mcs.splitlines() if "criterion size" in line][0].split()
+    fits, share, chance, value = int(size[2]), float(size[3]), float(size[4]), float(size[5])
+    assert fits == 30 and share == 1.0 and 0.0 < chance < 1.0 and value == pytest.approx(1.0 / chance, rel=0.02)
+    lo, hi = float(size[6].strip("[,")), float(size[7].strip("]"))
+    assert lo <= value <= hi
+    assert "lift [95 % CI]" in mcs and set(f"chance_{c}" for c in ("proximity", "contiguity", "size")) <= set(ex.COLUMNS)
 
 
 def test_bad_input():

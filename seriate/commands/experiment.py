@@ -9,7 +9,8 @@ interrupted experiment loses no finished episode; re-running with the same ``--o
 ("resuming: N of M episodes already done"). ``episodes.csv`` (one row per episode, this
 command's own columns) is rewritten from those files at the end, with the sweep's
 ``results.csv`` and ``points.csv`` beside it. A table per model gives the frequency of each
-method (share of combining acts), of each criterion (share of choices) and of complete
+method (share of combining acts), of each criterion (share of choices, its chance share in the
+same world states and its lift, observed / chance with a bootstrap 95 % interval) and of complete
 seriation (share of episodes); it is also written to ``tables.txt``. Progress goes to stderr (a
 bar on a terminal, a line every 5 % in a log).
 
@@ -23,13 +24,14 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 import sys
 import time
 from pathlib import Path
 from typing import Iterable, TextIO
 
-from ..analysis import CRITERIA, METHODS
+from ..analysis import CRITERIA, METHODS, lift
 from ..errors import ConfigError, DataFileError, SeriateError
 from ..sweep.progress import Progress  # noqa: F401  (a bar on a terminal, lines in a log)
 
@@ -38,7 +40,7 @@ MODELS = ("forward", "callback", "mcs")
 CSV_FILE = "episodes.csv"
 TABLES_FILE = "tables.txt"
 COLUMNS = ("model", "seed", "n_cups", "rescramble", "complete", "acts", *METHODS, *CRITERIA,
-           "actions", "structure", "simulated_time", "wall_time", "error")
+           *(f"chance_{c}" for c in CRITERIA), "actions", "structure", "simulated_time", "wall_time", "error")
 
 
 
@@ -287,13 +289,17 @@ def tables(rows: list[dict], models: Iterable[str]) -> str:
         errors = sum(1 for r in rs if r.get("error"))
         out.append(f"model {m}: {len(rs)} episodes, {acts} combining acts"
                    + (f", {errors} episodes with errors" if errors else ""))
-        out.append(f"  {'':<22}{'count':>7}{'freq':>8}")
+        out.append(f"  {'':<22}{'count':>7}{'freq':>8}{'chance':>8}{'lift [95 % CI]':>22}")
         for k in METHODS:
             c = sum(int(r[k] or 0) for r in rs)
             out.append(f"  method {k:<15}{c:>7}{c / acts if acts else 0.0:>8.2f}")
+        lifts = lift([r for r in rs if all(r.get(f"chance_{c}") not in ("", None) for c in CRITERIA)])
         for k in CRITERIA:
             c = sum(int(r[k] or 0) for r in rs)
-            out.append(f"  criterion {k:<12}{c:>7}{c / acts if acts else 0.0:>8.2f}")
+            lf = lifts[k]
+            ci = f"{lf.lift:.2f} [{lf.lo:.2f}, {lf.hi:.2f}]" if math.isfinite(lf.lift) else "-"
+            ch = f"{lf.chance:.2f}" if math.isfinite(lf.chance) else "-"
+            out.append(f"  criterion {k:<12}{c:>7}{c / acts if acts else 0.0:>8.2f}{ch:>8}{ci:>22}")
         done = sum(_truthy(r["complete"]) for r in rs)
         out.append(f"  {'complete seriation':<22}{done:>7}{done / len(rs):>8.2f}")
     return "\n".join(out)

@@ -231,7 +231,8 @@ def test_folding_the_feature_sums_lazily_is_exact():
             L.step(t, 1 / 30, 0.99, focus, np.full((1, 4), 0.9), V_E)
         eager.fold()
         t += 1 / 30
-    assert eager._C.sum() == 0.0 and lazy._C.sum() > 0.0
+    unfolded = [L._C.sum() + L._sumV_one.sum() for L in (eager, lazy)]  # C and one child's per-object sums
+    assert unfolded[0] == 0.0 and unfolded[1] > 0.0
     for name in ("m", "B", "m0", "B0"):
         np.testing.assert_allclose(getattr(lazy, name), getattr(eager, name), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(lazy.selectivity(), eager.selectivity(), atol=1e-12)

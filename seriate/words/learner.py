@@ -83,8 +83,10 @@ class WordLearner:
         self._C = np.zeros((S, 0, 0))  # [s] word x object
         self._C0 = np.zeros((S, 0))  # [s] object
         self._U = np.zeros((S, 0, _NF * 3))  # the external units they were accumulated with
-        self._Ukey: list[list] = [[] for _ in range(S)]  # one child's _U[0, l] as bytes (None: unknown)
         self._views = None  # one child's per-column views of A and C (_step_one)
+        self._units_seen, self._units_ok = b"", set()  # one child's last V_E bytes; (column, slot)s equal to _U
+        # one child's co-activity not yet in C: per object, sum V over its ticks, their dt and number
+        self._sumV_one, self._dt_one, self._n_one = np.zeros((0, 0)), [], []
         self.V = np.zeros((S, 0))  # word units
         self.heard_until = np.zeros((S, 0))  # [s]
         self._hearing_until = -np.inf  # [s] the latest heard_until: no word is heard after it
@@ -96,6 +98,7 @@ class WordLearner:
         """Word units for new word forms; returns the indices of ``words``."""
         new = [w for w in dict.fromkeys(words) if w not in self.words]
         if new:
+            self._flush_one(range(len(self._n_one)))
             k = len(new)
             S, n = self.S, len(self.object_ids)
             self.words += new
@@ -105,21 +108,28 @@ class WordLearner:
             self._C = np.concatenate([self._C, np.zeros((S, k, n))], axis=1)
             self.V = np.concatenate([self.V, np.zeros((S, k))], axis=1)
             self.heard_until = np.concatenate([self.heard_until, np.full((S, k), -np.inf)], axis=1)
+            self._resize_one()
         return [self.words.index(w) for w in words]
 
     def add_objects(self, object_ids) -> np.ndarray:
         """Columns for new object units; returns the column of each of ``object_ids``."""
         new = [o for o in dict.fromkeys(object_ids) if o not in self.object_ids]
         if new:
+            self._flush_one(range(len(self._n_one)))
             self.object_ids += new
             S, k = self.S, len(new)
             self.A = np.concatenate([self.A, np.zeros((S, len(self.words), k))], axis=2)
             self._C = np.concatenate([self._C, np.zeros((S, len(self.words), k))], axis=2)
             self._C0 = np.concatenate([self._C0, np.zeros((S, k))], axis=1)
             self._U = np.concatenate([self._U, np.full((S, k, _NF * 3), np.nan)], axis=1)
-            for keys in self._Ukey:
-                keys += [None] * k
+            self._resize_one()
         return np.array([self.object_ids.index(o) for o in object_ids], int)
+
+    def _resize_one(self) -> None:
+        """One child's per-object sums (_step_one) for the current words and objects, all folded."""
+        n, W = len(self.object_ids), len(self.words)
+        self._sumV_one = np.zeros((n, W))
+        self._dt_one, self._n_one = [0.0] * n, [0] * n
 
     # --- hearing and learning ---------------------------------------------------------------
     def hear(self, word_index: np.ndarray, t: float) -> None:
@@ -166,32 +176,48 @@ class WordLearner:
         self._C0[s, col] += dt
 
     def _step_one(self, dt: float, V_SA_O: np.ndarray, V_OR: np.ndarray, V_E: np.ndarray, columns) -> None:
-        """step() of one child: V_SA_O, V_OR (1, n'), V_E (1, n', 3, 3); on per-column views of
-        A and C kept while the arrays stay the same (a few small operations per tick)."""
+        """step() of one child: V_SA_O, V_OR (1, n'), V_E (1, n', 3, 3), with as few numpy calls
+        per tick as the rule allows: per-column views of A kept while A stays the same, the
+        co-activity summed per object as sum V (times its dt when folded: dt sum V, not sum dt V,
+        equal to rounding), and the external units compared as bytes."""
         f = int(V_SA_O.argmax())  # the focus (eq. 6)
         if not V_SA_O[0, f] > 0:
             return
         c = f if columns is None else int(columns[f])
         views = self._views
-        if views is None or views[0] is not self.A or views[1] is not self._C or views[2] is not self.V:
-            n = len(self.object_ids)
-            views = self._views = (self.A, self._C, self.V, self.V[0], self._C0[0], self._Ukey[0],
-                                   [self.A[0, :, l] for l in range(n)], [self._C[0, :, l] for l in range(n)])
-        V, C0, keys, A = views[3], views[4], views[5], views[6][c]
-        A += (self.cfg.eta * dt * (float(V_OR[0, f]) - float(V @ A))) * V  # eq. 11's error rule, in place
-        x = V_E[0, f]
-        key = x.tobytes()  # the attended object's units, compared as bytes (as == would, NaN aside)
-        if key != keys[c]:
-            if not (self._U[0, c] == x.reshape(-1)).all():
+        if views is None or views[0] is not self.A or views[1] is not self.V:
+            views = self._views = (self.A, self.V, self.V[0], [self.A[0, :, l] for l in range(len(self.object_ids))])
+        V, A = views[2], views[3][c]
+        A += (self.cfg.eta * dt * (float(V_OR[0, f]) - float(V.dot(A)))) * V  # eq. 11's error rule, in place
+        units = V_E.tobytes()  # all the perceived objects' external units (C order)
+        if units != self._units_seen:  # the objects' units changed since the last tick
+            self._units_seen, self._units_ok = units, set()
+        if (c, f) not in self._units_ok:
+            x = V_E[0, f].reshape(-1)
+            if not (self._U[0, c] == x).all():  # its units changed: fold what it gathered
                 self._fold(np.zeros(1, int), np.array([c]))
-                self._U[0, c] = x.reshape(-1)
-            keys[c] = key
-        views[7][c] += dt * V  # co-activity this tick [s]
-        C0[c] += dt
+                self._U[0, c] = x
+            self._units_ok.add((c, f))
+        if dt != self._dt_one[c]:
+            self._flush_one((c,))
+            self._dt_one[c] = dt
+        self._sumV_one[c] += V  # co-activity this tick, / dt
+        self._n_one[c] += 1
+
+    def _flush_one(self, cols) -> None:
+        """One child: add the co-activity and attended time summed in _step_one to C and C0."""
+        for l in cols:
+            if self._n_one[l]:
+                self._C[0, :, l] += self._dt_one[l] * self._sumV_one[l]
+                self._C0[0, l] += self._dt_one[l] * self._n_one[l]
+                self._sumV_one[l] = 0.0
+                self._n_one[l] = 0
 
     def _fold(self, s: np.ndarray, col: np.ndarray) -> None:
         """B_wu += C_wl a_u(l), m_w += C_wl (and B0, m0) for children s at object units col (one
         column per child), then C = 0 there."""
+        if self.S == 1:
+            self._flush_one(col)
         ok = np.all(np.isfinite(self._U[s, col]), axis=1)
         s, col = s[ok], col[ok]
         if not len(s):

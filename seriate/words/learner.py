@@ -30,7 +30,8 @@ Per tick, for the word forms W heard so far and the child's n object units:
 The **response** of the active words on object l (the top-down cue a heard word gives the
 attention, eq. 5, at test) is ``R_l = sum_w V_w (A_wl + a_w sum_u L+_wu a_u(l) / 9)``,
 a_w = max_l A_wl: the OR association for an object the word was bound to, the feature
-match for any object, new ones included.
+match for any object, new ones included. The cue itself is V^T = H(R, theta) (eq. 15's threshold,
+theta = ``words.recall_threshold``, :meth:`WordLearner.top_down`): a weakly bound word evokes nothing.
 """
 
 from __future__ import annotations

@@ -9,8 +9,8 @@ words heard one per ``seconds_per_word`` slot, at its middle; the child's attent
 winner-take-all, inhibition of return) visits the objects meanwhile and its word learner
 learns. Test: the target and K - 1 other trained objects, in random places, for ``test_time``;
 the word is heard at the display's onset and gives the attention its response as a top-down cue
-(eq. 5, the call-back cue of 5.4.1); the child chooses the object its focus dwells on longest
-while it hears the word. Nothing is learned at test.
+(eq. 5, the call-back cue of 5.4.1) where it exceeds ``words.recall_threshold`` (eq. 15's H);
+the child chooses the object its focus dwells on longest while it hears the word. Nothing is learned at test.
 
 All the subjects of a condition run together (:class:`CohortPerception`): they see their own
 displays at the same ticks.

@@ -258,3 +258,12 @@ def test_one_child_learns_as_a_child_of_a_cohort():
         t += 1 / 30
     for name in ("A", "m", "B", "m0", "B0"):
         np.testing.assert_allclose(getattr(one, name)[0], getattr(two, name)[1], rtol=1e-12, atol=1e-15)
+
+
+def test_a_weakly_bound_word_gives_no_top_down_cue():
+    """V^T = H(R, theta) (eq. 15's threshold, words.recall_threshold): below theta, no cue."""
+    theta = WordsConfig().recall_threshold
+    L = WordLearner(WordsConfig(), ("a", "b", "c"), 1, ("dax",))
+    R = np.array([[theta - 1e-3, theta + 1e-3, 1.5]])
+    np.testing.assert_array_equal(L.top_down(R), [[0.0, theta + 1e-3, 1.0]])
+    assert WordLearner(WordsConfig(recall_threshold=0.0), ("a",), 1).top_down(np.array([[0.01]]))[0, 0] == 0.01

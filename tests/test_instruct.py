@@ -124,7 +124,7 @@ TEST_SEEDS = range(1000, 1050)  # layouts never tuned on
 
 @pytest.mark.skipif(not os.environ.get("SERIATE_ACCEPTANCE"),
                     reason="10 narrated demonstrations and 200 instructions (~6 min): set SERIATE_ACCEPTANCE=1")
-def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations():
+def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations(tmp_path):
     import copy
 
     from seriate.config import load_config
@@ -138,6 +138,8 @@ def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations():
         cfg = load_config(None, {"world.n_cups": 5, "demo.strategy": strategies[k % 4], "world.seed": seed,
                                  "camera.source": "ground_truth"})
         words = demonstrate(cfg, seed, Timings(), watch=True, listen=True, words=words).lexicon
+    words.save(tmp_path / "child.json")  # as seriate demo --child saves it and seriate instruct loads it
+    words = WordLearner.load(tmp_path / "child.json", WordsConfig())  # (word units at rest)
     hits = []
     for seed in TEST_SEEDS:
         cfg = instruction_config(seed=seed)

@@ -55,6 +55,7 @@ def instruct(cfg, learner, sentence: str, seed: int, seconds: float = SECONDS):
 
 def run(args) -> int:
     from ..errors import SeriateError
+    from ..speech.instruction import LOOK_AFTER
     from ..words.config import WordsConfig
     from ..words.learner import WordLearner
 
@@ -76,7 +77,7 @@ def run(args) -> int:
         print("the child attended no cup")
     else:
         print(f"the child attended {att.choice} ({next(c.colour for c in table if c.name == att.choice)}): "
-              f"first at {att.first:.2f} s, {att.dwell[att.choice]:.2f} s in the focus until {b + 2.0:.1f} s")
+              f"first at {att.first:.2f} s, {att.dwell[att.choice]:.2f} s in the focus until {b + LOOK_AFTER:.1f} s")
     print("  time in the focus: " + ", ".join(f"{o} {d:.2f} s" for o, d in sorted(att.dwell.items())))
     if target is not None:
         print(f"the sentence names {target}: {'attended' if att.choice == target else 'NOT attended'}")

@@ -151,14 +151,13 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
         raise InstructionError("the child saw nothing (no frames)")
     tr = {k: np.array(v) for k, v in trace.items()}
     tr["heard"] = [(onset, end)]
-    ids = tuple(frames[0].object_ids) if isinstance(frames, list) else tuple(learner.object_ids[c] for c in columns)
-    kinds = tuple(frames[0].kinds) if isinstance(frames, list) else ()
+    ids, kinds = tuple(frame.object_ids), tuple(frame.kinds)  # the last frame's (a static table)
     t = tr["t"]
     in_window = (t >= window[0]) & (t <= window[1])
     dts = np.diff(t, append=t[-1] + (t[-1] - t[-2] if len(t) > 1 else 0.0))
     dwell = {}
     for i, o in enumerate(ids):
-        if kinds and kinds[i] != "cup":
+        if kinds[i] != "cup":
             continue
         dwell[o] = float(np.sum(dts[in_window] * tr["V_SA_O"][in_window, i]))
     choice = max(dwell, key=lambda o: dwell[o]) if dwell and max(dwell.values()) > 0 else None

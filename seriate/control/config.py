@@ -25,7 +25,7 @@ class ControlConfig:
     orientation_cost: float = param(0.5, lo=0.0, lo_open=True, unit="1/rad", doc="cost of the hand orientation task")
     gaze_cost: float = param(1.0, lo=0.0, lo_open=True, unit="1/rad", doc="cost of the gaze task")
     horizon_cost: float = param(
-        0.3, lo=0.0, hi=10.0,
+        0.2, lo=0.0, hi=10.0,
         doc="cost of the horizon task (QP): each eye's image horizontal kept level, the roll the gaze "
             "task leaves free (0: off; docs/control.md)",
     )

@@ -283,6 +283,7 @@ class QPController(KinematicSolver):
                 np.subtract(ref, qc, out=c)
             c *= -self._w2_ref * gain
         E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
+        Eh0 = 0.0  # the horizon task's share
         first = True
         kin = self._kinematics(q)
         if hp is not None and hr is not None:  # both as one 6-D task, rows weighted by cost
@@ -307,10 +308,10 @@ class QPController(KinematicSolver):
                 e, J, _ = gaze_task(*k, gp)
                 E0 += _add_task(H, c, first, w2["gaze"], gain, e, J)
                 first = False
-            if w2["horizon"]:  # each image's horizontal level (the roll gaze leaves free); a
-                for k in kin[self._first_eye:]:  # regulariser like posture: not in the LM damping
+            if w2["horizon"]:  # each image's horizontal level (the roll gaze leaves free): not in
+                for k in kin[self._first_eye:]:  # the LM damping, but in the overshoot test below
                     e, J, _ = horizon_task(k[1], k[2])
-                    _add_task(H, c, False, w2["horizon"], gain, e, J)
+                    Eh0 += _add_task(H, c, False, w2["horizon"], gain, e, J)
         if first:
             H.fill(0.0)
         mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt
@@ -341,6 +342,9 @@ class QPController(KinematicSolver):
             q_next[self._sq] += dq
         pe, re, ge = self._errors(q_next, targets)
         E1 = self._E_after
+        if Eh0:  # a step that levels the eyes is no overshoot for a gaze error it raises a little
+            E0 += Eh0
+            E1 += w2["horizon"] * sum(k[1][2, 1] ** 2 for k in self._kinematics(q_next)[self._first_eye:])
         if ref is not None:  # the overshoot test sees the posture reference's share too
             if self._cont:
                 d0, d1 = self._coords.difference(ref, qc), self._coords.difference(ref, qc + dq)

@@ -4,7 +4,9 @@ Demo: ``seriate demo``'s work without writing files: build the scene (both human
 cups, seeded random layout), plan and run the seriation with the demonstration log recording
 every control step. Floor: the same scene built the same way, stepped for the same number of
 physics steps with no motor commands (the robots hold their build posture, the cups rest): what
-the physics alone costs. Times are CPU seconds of this process (one core; the machine is
+the physics alone costs. The child, never commanded, sleeps in both (``Scene.sleep_idle_robots``);
+the floor wakes the caretaker, as the demonstration's first command does, with the command the
+build gave it (its build posture). Times are CPU seconds of this process (one core; the machine is
 shared), best of ``--repeat`` runs; the scene build is timed apart.
 
     python benchmarks/sim_bench.py [--repeat 3] [--seed 0] [--solver dls|qp]
@@ -19,9 +21,12 @@ import argparse
 import json
 import time
 
+import numpy as np
+
 from seriate.config import load_config
-from seriate.world.demonstration import plan_demonstration, run_demonstration
+from seriate.world.demonstration import ACTOR, plan_demonstration, run_demonstration
 from seriate.world.log import DemoLog
+from seriate.world.posture import build_postures
 from seriate.world.scene import build_scene
 from seriate.world.state import world_state
 
@@ -47,6 +52,8 @@ def demo_once(cfg) -> dict:
 def floor_once(cfg, steps: int) -> dict:
     t0 = time.process_time()
     scene = build_scene(cfg.world)
+    q = build_postures(scene)[ACTOR]  # awake, as the demonstrator is: the command of its build posture
+    scene.command(ACTOR, tuple(q), np.array(list(q.values())))
     t1 = time.process_time()
     scene.step(steps)
     t2 = time.process_time()

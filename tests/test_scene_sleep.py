@@ -1,11 +1,14 @@
 """Scene.sleep_resting: cups at rest sleep; a rocking nest that goes nowhere counts as settled;
-a cup that creeps or is moving does not sleep."""
+a cup that creeps or is moving does not sleep. Scene.sleep_idle_robots: a robot never commanded
+since the build is frozen, its first command wakes it for good."""
 
 from __future__ import annotations
 
 import numpy as np
 import pybullet as p
 import pytest
+
+from seriate.robots import HUMANOID_JOINTS
 
 from seriate.config import load_config
 from seriate.world.scene import build_scene
@@ -69,3 +72,22 @@ def test_a_held_cup_and_its_pile_stay_awake(scene):
     finally:
         scene.release("caretaker", "left")
     assert "cup1" not in slept and slept == ["cup0"]
+
+
+def test_robots_sleep_until_their_first_command_which_wakes_them_for_good(scene):
+    scene.step(1)  # Bullet freezes a body put to sleep from the end of the next step on
+    q0 = {r: scene.joint_positions(r) for r in ("caretaker", "child")}
+    scene.step(60)
+    for r in q0:  # asleep since the build: not a bit moved
+        assert np.array_equal(scene.joint_positions(r), q0[r])
+    target = q0["caretaker"] + 0.05
+    scene.command("caretaker", HUMANOID_JOINTS, target)
+    scene.step(120)
+    moved = scene.joint_positions("caretaker")
+    assert np.abs(moved - q0["caretaker"]).mean() > 0.03
+    assert np.abs(moved - target).mean() < 0.02
+    assert np.array_equal(scene.joint_positions("child"), q0["child"])  # never commanded: still frozen
+    scene.step(round(3.0 / scene.dt))  # longer than Bullet's own 2 s sleep timeout, no commands
+    scene.command("caretaker", HUMANOID_JOINTS, q0["caretaker"])
+    scene.step(120)
+    assert np.abs(scene.joint_positions("caretaker") - q0["caretaker"]).mean() < 0.02  # still awake

@@ -8,7 +8,9 @@ under position control; the child's gaze posture (eyes on the cups' area) is hel
 Robots act on the cups only through grasp constraints: their links collide with nothing (as in
 the paper's simulation, "there is no collision avoidance module" and ground contact is not
 modelled), while cups collide with each other and with the table. Joints are set with
-``resetJointState`` only here, at build; afterwards they move only by motor commands.
+``resetJointState`` only here, at build; afterwards they move only by motor commands. A robot
+sleeps from the end of the build until its first command (``Scene.sleep_idle_robots``): the one
+that only sits through a phase of an episode costs no physics.
 The scene never renders (the vision package does).
 """
 
@@ -100,6 +102,8 @@ class Scene:
         self._rest_probe: dict[int, tuple[np.ndarray, tuple, float]] = {}  # body -> (pos, orn, time)
         self._holds_nest: dict[tuple[str, str], bool] = {}  # (robot, side) -> its cup touches others
         self._substeps = 0  # physics sub-steps per time step now (0: one step, PyBullet's default)
+        self._motor_args: dict[tuple, tuple] = {}  # (robot, joint names) -> command's fixed lists
+        self._idle: set[str] = set()  # robots asleep since the build, never commanded (sleep_idle_robots)
 
     @staticmethod
     def build(cfg: WorldConfig, gui: bool = False, cup_positions: np.ndarray | None = None) -> "Scene":
@@ -186,17 +190,23 @@ class Scene:
         joints ``names`` of ``robot``. With the velocity of the reference the servo follows a
         moving reference smoothly instead of braking towards each new target."""
         body = self.robots[robot]
-        n = len(names)
+        if robot in self._idle:  # its first command since the build: it moves from now on
+            self._idle.discard(robot)
+            p.changeDynamics(body.body_id, -1, activationState=p.ACTIVATION_STATE_WAKE_UP
+                             | p.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=self.client)
+        key = (robot, tuple(names))
+        fixed = self._motor_args.get(key)
+        if fixed is None:  # the per-joint arguments that never change (a servo sends every physics step)
+            n = len(names)
+            fixed = self._motor_args[key] = (
+                [body.joint_index[j] for j in names], [body.max_force[j] for j in names],
+                [self.cfg.motor_gain] * n, [self.cfg.motor_damping] * n, [0.0] * n)
+        joints, forces, kp, kd, zeros = fixed
         p.setJointMotorControlArray(
-            body.body_id,
-            [body.joint_index[j] for j in names],
-            p.POSITION_CONTROL,
-            targetPositions=[float(x) for x in q],
-            targetVelocities=[0.0] * n if dq is None else [float(x) for x in dq],
-            forces=[body.max_force[j] for j in names],
-            positionGains=[self.cfg.motor_gain] * n,
-            velocityGains=[self.cfg.motor_damping] * n,
-            physicsClientId=self.client,
+            body.body_id, joints, p.POSITION_CONTROL,
+            targetPositions=np.asarray(q, dtype=float).tolist(),
+            targetVelocities=zeros if dq is None else np.asarray(dq, dtype=float).tolist(),
+            forces=forces, positionGains=kp, velocityGains=kd, physicsClientId=self.client,
         )
 
     def grasp(self, robot: str, side: str, cup: CupBody) -> int:
@@ -248,6 +258,19 @@ class Scene:
         if k != self._substeps:
             p.setPhysicsEngineParameter(numSubSteps=k, physicsClientId=self.client)
             self._substeps = k
+
+    def sleep_idle_robots(self) -> None:
+        """Put every robot not yet commanded to sleep, holding its build posture, until its first
+        :meth:`command` wakes it for good. In each phase of an episode one humanoid only sits
+        (the child while the caretaker demonstrates, the caretaker while the child imitates),
+        yet its 30 joint servos cost as much physics per step as the acting one's (~0.2 ms of
+        the ~0.47 ms a step costs with every cup asleep). Its links collide with nothing, so
+        freezing it changes nothing that touches a cup; it is at rest after the build's settle."""
+        for name, body in self.robots.items():
+            p.changeDynamics(body.body_id, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+                             physicsClientId=self.client)
+            p.changeDynamics(body.body_id, -1, activationState=p.ACTIVATION_STATE_SLEEP, physicsClientId=self.client)
+            self._idle.add(name)
 
     def wake(self, cup: CupBody) -> None:
         """Wake ``cup``: a sleeping cup is frozen until something moving touches it."""
@@ -442,6 +465,7 @@ def _populate(scene: Scene, cfg: WorldConfig, paths, cup_paths, cup_positions, b
         names = tuple(q)
         scene.command(name, names, np.array([q[j] for j in names]))
     scene.step(int(round(cfg.settle_time / cfg.time_step)))
+    scene.sleep_idle_robots()
 
 
 __all__ = ["Scene", "CupBody", "RobotBody", "SceneError", "build_scene", "robot_placements", "ROBOTS", "SIDES"]

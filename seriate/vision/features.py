@@ -26,7 +26,8 @@ from .errors import VisionError
 N_CONTACTS = 6  # eq. 2: N = 6 contact points on the object's outline
 _CONTACT_ANGLES = np.deg2rad(np.arange(N_CONTACTS) * 60.0)  # image directions, y up [rad]
 _CONTACT_DIRS = np.stack([np.cos(_CONTACT_ANGLES), np.sin(_CONTACT_ANGLES)], axis=1)  # (6, 2)
-_PREV, _NEXT = [5, 0, 1, 2, 3, 4], [1, 2, 3, 4, 5, 0]  # neighbouring contact directions
+_PREV, _NEXT = np.array([5, 0, 1, 2, 3, 4]), np.array([1, 2, 3, 4, 5, 0])  # neighbouring contact directions
+_HEX_SIDE = 2.0 / np.sqrt(3.0)  # a hexagon's side over the support values of its two ends
 _CONTACT_MARGIN = 1.5  # [px] beyond the outline's support line: always outside the silhouette
 
 
@@ -78,6 +79,13 @@ class Rays:
         return cls(width, height, table.astype(float))
 
 
+def _per_eye(arrays: list[np.ndarray], index: list[np.ndarray]) -> np.ndarray:
+    """``arrays[k][index[k]]`` of every eye k, stacked in eye order."""
+    if len(arrays) == 1:
+        return np.take(arrays[0], index[0], axis=0)
+    return np.concatenate([np.take(a, i, axis=0) for a, i in zip(arrays, index)])
+
+
 def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
     """OpenGL depth-buffer values in [0, 1] to distances along the optical axis [m]."""
     return far * near / (far - (far - near) * d)
@@ -114,10 +122,17 @@ def silhouette_shape(area, mu20, mu11, mu02, h) -> tuple[np.ndarray, np.ndarray,
     b = 2.0 * mu11
     rad = np.sqrt(a * a + b * b)
     inv = 2.0 / (mu20 + mu02 + rad + 1e-300)  # 1 / lambda1; all-zero moments give orient 0
-    orient = np.stack([a * inv, b * inv], axis=-1)
+    orient = np.empty(a.shape + (2,))
+    np.multiply(a, inv, out=orient[..., 0])
+    np.multiply(b, inv, out=orient[..., 1])
     elongation = np.minimum(rad * inv, 1.0)
-    edge = (h[:, _PREV] + h[:, _NEXT] - h) * (2.0 / np.sqrt(3.0))  # hexagon sides
-    hexagon = 0.5 * (h * np.maximum(edge, 0.0)).sum(axis=1)
+    edge = h.take(_PREV, axis=1)
+    edge += h.take(_NEXT, axis=1)
+    edge -= h
+    edge *= _HEX_SIDE  # hexagon sides
+    np.maximum(edge, 0.0, out=edge)
+    edge *= h
+    hexagon = 0.5 * np.add.reduce(edge, axis=1)
     compact = np.minimum(area / (hexagon + 1e-300), 1.0)
     return orient, elongation, compact
 
@@ -148,6 +163,8 @@ class FeatureExtractor:
         self.own = np.tile(np.arange(L), E)[:, None]
         self.eye_px = np.repeat(np.arange(E), L)[:, None] * self.P  # first pixel of each eye's image
         self.g_offset = np.repeat(np.arange(E, dtype=np.int16) * L, self.P)  # per pixel: eye * L
+        self._pose_key: bytes | None = None  # the eyes' poses of the last frame and their maps
+        self._pose_maps = None
 
     @staticmethod
     def _poses(images):
@@ -188,15 +205,20 @@ class FeatureExtractor:
         present = np.flatnonzero(count)
         starts = (cum - count)[present]
 
-        origin, d_h, l_h, m5, off5 = self._poses(images)
-        depth = np.concatenate([im.depth.reshape(-1) for im in images]) if E > 1 else images[0].depth.reshape(-1)
-        rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
-        z = linear_depth(depth[idx].astype(float), self.near, self.far)
+        key = b"".join(v.tobytes() for im in images for v in (im.eye, im.forward, im.up))
+        if key != self._pose_key:  # eyes that did not move keep their maps (a watching child sits still)
+            self._pose_key, self._pose_maps = key, self._poses(images)
+        origin, d_h, l_h, m5, off5 = self._pose_maps
+        # depth and colour gathered from each eye's own image (no copy of the whole images)
+        depths = [im.depth.reshape(-1) for im in images]
+        rgbs = [im.rgb.reshape(-1, 4) for im in images]
+        bounds = [0] + [int(cum[(k + 1) * L - 1]) for k in range(E)]  # pixels are sorted eye by eye
+        spans = [pix[bounds[k]:bounds[k + 1]] for k in range(E)]
+        z = linear_depth(_per_eye(depths, spans).astype(float), self.near, self.far)
         px = self.rays.table[pix]  # (1, ax, ay, col, yup) per pixel
         cam = px[:, 0:3] * z[:, None]  # (depth, right, up) in the camera frame [m]
         m = idx.size
         ext = np.empty((m, 9))  # p - origin (3), s, t, contact projections (3), depth
-        bounds = [0] + [int(cum[(k + 1) * L - 1]) for k in range(E)]  # pixels are sorted eye by eye
         for k in range(E):  # (at most two eyes)
             a, b = bounds[k], bounds[k + 1]
             tmp = cam[a:b] @ m5[k]
@@ -206,16 +228,17 @@ class FeatureExtractor:
         np.matmul(cy, _CONTACT_DIRS[:3].T, out=ext[:, 5:8])
         ext[:, 8] = z
         sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
-        sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
+        sm[:, 0:3] = _per_eye(rgbs, spans)[:, :3]
         sm[:, 3:5] = cy
         np.multiply(cy, cy[:, 0:1], out=sm[:, 5:7])  # col^2, col yup
         np.multiply(cy[:, 1], cy[:, 1], out=sm[:, 7])  # yup^2
         hi = np.zeros((EL, 9))
         lo = np.zeros((EL, 9))
         mean = np.zeros((EL, 8))
-        if present.size:
-            hi[present] = np.maximum.reduceat(ext, starts, axis=0)
-            lo[present] = np.minimum.reduceat(ext, starts, axis=0)
+        if present.size:  # maxima and minima along contiguous rows: the same values, ~4x faster
+            ext_t = np.ascontiguousarray(ext.T)
+            hi[present] = np.maximum.reduceat(ext_t, starts, axis=1).T
+            lo[present] = np.minimum.reduceat(ext_t, starts, axis=1).T
             mean[present] = np.add.reduceat(sm, starts, axis=0) / count[present, None]
 
         # Location: centre from the near side of the visible surface plus the radius (docs/vision.md).
@@ -252,8 +275,10 @@ class FeatureExtractor:
         inside = (pc >= 0) & (pc < W) & (pr >= 0) & (pr < H) & (count > 0)[:, None]
         flat = np.where(inside, self.eye_px + pr * W + pc, 0)
         contact_label = np.where(inside, lab_all[flat], -1)
+        local = np.where(inside, pr * W + pc, 0)  # the contact pixels in each eye's own image
+        rows = [local[k * L:(k + 1) * L] for k in range(E)]
         n_in = inside.sum(axis=1)
-        csum = (rgb[flat, :3] * inside[..., None]).sum(axis=1)
+        csum = (_per_eye(rgbs, rows)[..., :3] * inside[..., None]).sum(axis=1)
         out[:, 14:17] = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], out[:, 0:3])
 
         # Per eye visibility (eq. 1): enough pixels and not embedded. Embedded: at least 3 contact
@@ -262,7 +287,7 @@ class FeatureExtractor:
         # front wall is in front: a cup merely standing before a larger one is not embedded).
         on_cont = inside & self.cont[np.where(inside, contact_label, other)] & (contact_label != self.own)
         on_scene = inside & (contact_label == other)
-        nearer = on_cont & (linear_depth(depth[flat].astype(float), self.near, self.far) < lo[:, 8:9])
+        nearer = on_cont & (linear_depth(_per_eye(depths, rows).astype(float), self.near, self.far) < lo[:, 8:9])
         embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
         seen = (count >= self.min_pixels) & ~embedded
 
@@ -322,7 +347,8 @@ def encode_units(
     u[:, 5, 0:2] = 0.5 + 0.5 * orient
     u[:, 5, 2] = elongation
     np.clip(u, 0.0, 1.0, out=u)
-    u[~(visible & np.isfinite(u).all(axis=(1, 2)))] = 0.0  # eq. 1 (and no NaN ever leaves)
+    finite = np.logical_and.reduce(np.isfinite(u.reshape(n, 18)), axis=1)
+    u[~(visible & finite)] = 0.0  # eq. 1 (and no NaN ever leaves)
     return u
 
 
@@ -330,13 +356,13 @@ def is_skin(colour: np.ndarray, cfg) -> np.ndarray:
     """Skin classifier on the colour feature (n, 3): HSV hue in [0, skin_hue_max] deg, saturation
     in [skin_sat_min, skin_sat_max], value >= skin_val_min. Hue and saturation do not change when
     shading scales the colour, so lit (camera) and true (ground-truth) colours classify alike."""
-    mx = colour.max(axis=1)
-    mn = colour.min(axis=1)
+    mx = np.maximum.reduce(colour, axis=1)
+    mn = np.minimum.reduce(colour, axis=1)
     c = mx - mn
-    sat = np.where(mx > 0, c / np.where(mx > 0, mx, 1.0), 0.0)
     r, g, b = colour[:, 0], colour[:, 1], colour[:, 2]
-    red_max = (r >= g) & (r >= b) & (c > 0)
-    hue = np.where(red_max, 60.0 * (g - b) / np.where(c > 0, c, 1.0), -1.0)  # [deg], red sector
+    red_max = (r >= g) & (r >= b) & (c > 0)  # then mx = r > 0: the divisions below are safe there
+    sat = c / np.where(mx > 0, mx, 1.0)  # rows that are not red_max do not count
+    hue = 60.0 * (g - b) / np.where(c > 0, c, 1.0)  # [deg], red sector
     return (
         red_max
         & (hue >= 0.0)

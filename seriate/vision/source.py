@@ -8,6 +8,7 @@ the motion channel. ``poll(t)`` returns a frame when one is due at ``cfg.fps`` o
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -140,14 +141,19 @@ def gaze_ray(src: FrameSource) -> tuple[np.ndarray, np.ndarray]:
     eyes = src.watch.caretaker_eyes
     if not eyes:
         return np.full(3, np.nan), np.full(3, np.nan)
-    pos = np.zeros(3)
-    d = np.zeros(3)
-    for e in eyes:
-        st = p.getLinkState(e.body_id, e.link_index, computeForwardKinematics=1, physicsClientId=src.client)
+    states = []
+    for body in dict.fromkeys(e.body_id for e in eyes):  # one forward-kinematics pass per body
+        links = [e.link_index for e in eyes if e.body_id == body]
+        states += p.getLinkStates(body, links, computeForwardKinematics=1, physicsClientId=src.client)
+    px = py = pz = dx = dy = dz = 0.0
+    for st in states:
         x, y, z, w = st[5]
-        pos += st[4]
-        d += (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w))  # link +X axis
+        px, py, pz = px + st[4][0], py + st[4][1], pz + st[4][2]
+        dx += 1.0 - 2.0 * (y * y + z * z)  # the link's +X axis
+        dy += 2.0 * (x * y + z * w)
+        dz += 2.0 * (x * z - y * w)
+    pos, d = np.array((px, py, pz)), np.array((dx, dy, dz))
     n = float(np.linalg.norm(d))
-    if not (np.isfinite(n) and n > 0 and np.all(np.isfinite(pos))):
+    if not (np.isfinite(n) and n > 0 and all(map(math.isfinite, (px, py, pz)))):
         return np.full(3, np.nan), np.full(3, np.nan)
     return pos / len(eyes), d / n

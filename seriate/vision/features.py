@@ -79,13 +79,6 @@ class Rays:
         return cls(width, height, table.astype(float))
 
 
-def _per_eye(arrays: list[np.ndarray], index: list[np.ndarray]) -> np.ndarray:
-    """``arrays[k][index[k]]`` of every eye k, stacked in eye order."""
-    if len(arrays) == 1:
-        return np.take(arrays[0], index[0], axis=0)
-    return np.concatenate([np.take(a, i, axis=0) for a, i in zip(arrays, index)])
-
-
 def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
     """OpenGL depth-buffer values in [0, 1] to distances along the optical axis [m]."""
     return far * near / (far - (far - near) * d)
@@ -209,12 +202,10 @@ class FeatureExtractor:
         if key != self._pose_key:  # eyes that did not move keep their maps (a watching child sits still)
             self._pose_key, self._pose_maps = key, self._poses(images)
         origin, d_h, l_h, m5, off5 = self._pose_maps
-        # depth and colour gathered from each eye's own image (no copy of the whole images)
-        depths = [im.depth.reshape(-1) for im in images]
-        rgbs = [im.rgb.reshape(-1, 4) for im in images]
+        depth = np.concatenate([im.depth.reshape(-1) for im in images]) if E > 1 else images[0].depth.reshape(-1)
+        rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
         bounds = [0] + [int(cum[(k + 1) * L - 1]) for k in range(E)]  # pixels are sorted eye by eye
-        spans = [pix[bounds[k]:bounds[k + 1]] for k in range(E)]
-        z = linear_depth(_per_eye(depths, spans).astype(float), self.near, self.far)
+        z = linear_depth(depth[idx].astype(float), self.near, self.far)
         px = self.rays.table[pix]  # (1, ax, ay, col, yup) per pixel
         cam = px[:, 0:3] * z[:, None]  # (depth, right, up) in the camera frame [m]
         m = idx.size
@@ -228,17 +219,16 @@ class FeatureExtractor:
         np.matmul(cy, _CONTACT_DIRS[:3].T, out=ext[:, 5:8])
         ext[:, 8] = z
         sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
-        sm[:, 0:3] = _per_eye(rgbs, spans)[:, :3]
+        sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
         sm[:, 3:5] = cy
         np.multiply(cy, cy[:, 0:1], out=sm[:, 5:7])  # col^2, col yup
         np.multiply(cy[:, 1], cy[:, 1], out=sm[:, 7])  # yup^2
         hi = np.zeros((EL, 9))
         lo = np.zeros((EL, 9))
         mean = np.zeros((EL, 8))
-        if present.size:  # maxima and minima along contiguous rows: the same values, ~4x faster
-            ext_t = np.ascontiguousarray(ext.T)
-            hi[present] = np.maximum.reduceat(ext_t, starts, axis=1).T
-            lo[present] = np.minimum.reduceat(ext_t, starts, axis=1).T
+        if present.size:
+            hi[present] = np.maximum.reduceat(ext, starts, axis=0)
+            lo[present] = np.minimum.reduceat(ext, starts, axis=0)
             mean[present] = np.add.reduceat(sm, starts, axis=0) / count[present, None]
 
         # Location: centre from the near side of the visible surface plus the radius (docs/vision.md).
@@ -275,10 +265,8 @@ class FeatureExtractor:
         inside = (pc >= 0) & (pc < W) & (pr >= 0) & (pr < H) & (count > 0)[:, None]
         flat = np.where(inside, self.eye_px + pr * W + pc, 0)
         contact_label = np.where(inside, lab_all[flat], -1)
-        local = np.where(inside, pr * W + pc, 0)  # the contact pixels in each eye's own image
-        rows = [local[k * L:(k + 1) * L] for k in range(E)]
         n_in = inside.sum(axis=1)
-        csum = (_per_eye(rgbs, rows)[..., :3] * inside[..., None]).sum(axis=1)
+        csum = (rgb[flat, :3] * inside[..., None]).sum(axis=1)
         out[:, 14:17] = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], out[:, 0:3])
 
         # Per eye visibility (eq. 1): enough pixels and not embedded. Embedded: at least 3 contact
@@ -287,7 +275,7 @@ class FeatureExtractor:
         # front wall is in front: a cup merely standing before a larger one is not embedded).
         on_cont = inside & self.cont[np.where(inside, contact_label, other)] & (contact_label != self.own)
         on_scene = inside & (contact_label == other)
-        nearer = on_cont & (linear_depth(_per_eye(depths, rows).astype(float), self.near, self.far) < lo[:, 8:9])
+        nearer = on_cont & (linear_depth(depth[flat].astype(float), self.near, self.far) < lo[:, 8:9])
         embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
         seen = (count >= self.min_pixels) & ~embedded
 

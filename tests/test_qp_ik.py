@@ -207,7 +207,7 @@ def test_the_active_set_step_is_at_least_as_good_as_osqps():
     targets = Targets(hand_position=p, hand_rotation=R)
     for _ in range(120):
         r = ctl.step(q, targets, 0.01)
-        H, c, lb, ub = ctl._H.copy(), ctl._c.copy(), ctl._lb.copy(), ctl._ub.copy()  # this step's QP
+        H, c, lb, ub = ctl.last_qp()  # this step's QP
         x = r.dq * 0.01
         x_osqp = np.clip(ws.solve(H, c, lb, ub), lb, ub)
         f = lambda z: 0.5 * z @ H @ z + c @ z  # noqa: E731

@@ -39,33 +39,41 @@ class ActiveSetSolver:
         self.side = [0] * n  # per variable: -1 held at lb, 0 free, +1 held at ub
         self.iterations = 0  # of the last call
         self._rng = range(n)
+        self._M = np.empty((n, n))  # H with the held variables' springs, factorised in place
+        self._M_T = self._M.T  # Fortran order: LAPACK's, no copy
+        self._M_diag = self._M.reshape(-1)[:: n + 1]
 
     def solve(self, H: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
         """The minimiser (n,), or None if the active set did not settle (or H is not definite)."""
+        x = self.solve_lists(H, np.negative(c).tolist(), lb.tolist(), ub.tolist())
+        return None if x is None else np.array(x)
+
+    def solve_lists(self, H: np.ndarray, rhs: list, lo: list, hi: list) -> list | None:
+        """The same with ``rhs = -c``, lb, ub and the minimiser as lists of Python floats (the IK
+        step's vectors: for a few joints cheaper than numpy calls); H an (n, n) array."""
         side, rng = self.side, self._rng
-        lo, hi = lb.tolist(), ub.tolist()
         big = 0.0
         for k in range(1, self.max_iter + 1):
             held = [i for i in rng if side[i]]
-            rhs = np.negative(c)
+            r = rhs
+            np.copyto(self._M, H)
             if held:
                 if not big:
-                    big = BIG * (1.0 + max(H.diagonal().tolist()))
-                M = H.copy()
+                    big = BIG * (1.0 + max(self._M_diag.tolist()))
+                r, spring = rhs[:], [0.0] * self.n
                 for i in held:  # x_i ~= bound_i through a stiff spring
-                    b = lo[i] if side[i] < 0 else hi[i]
-                    M[i, i] += big
-                    rhs[i] += big * b
-                x, info = dposv(M.T, rhs, overwrite_a=1, overwrite_b=1)[1:]  # M.T: Fortran order, no copy
-            else:
-                x, info = dposv(H, rhs, overwrite_b=1)[1:]  # closed form: the unconstrained step
+                    r[i] += big * (lo[i] if side[i] < 0 else hi[i])
+                    spring[i] = big
+                np.add(self._M_diag, spring, self._M_diag)
+            # without a held variable: the closed form, the unconstrained step
+            _, x, info = dposv(self._M_T, r, 0, 1)  # lower=0, overwrite_a=1
             if info:
                 break
-            g = np.dot(H, x)  # the gradient: on held rows, the bound's multiplier
-            g += c
-            xl, gl = x.tolist(), g.tolist()
-            if not math.isfinite(sum(gl)):
+            xl = x.tolist()
+            if not math.isfinite(sum(xl)):
                 break  # non-finite data: OSQP rejects it with a message
+            # the gradient g = H x + c on the held rows: the bounds' multipliers
+            gl = np.dot(H, x).tolist() if held else xl
             settled = True
             for i in rng:
                 s = side[i]
@@ -76,12 +84,12 @@ class ActiveSetSolver:
                     elif xl[i] > hi[i] + _TOL:
                         side[i] = 1
                         settled = False
-                elif (gl[i] < -_TOL) if s < 0 else (gl[i] > _TOL):  # the bound pulls instead of holding
+                elif (gl[i] - rhs[i] < -_TOL) if s < 0 else (gl[i] - rhs[i] > _TOL):  # g = H x + c: the bound pulls
                     side[i] = 0
                     settled = False
             if settled:
                 self.iterations = k
-                return x
+                return xl
         self.iterations = self.max_iter
         self.side = [0] * self.n  # a fresh guess next time
         return None

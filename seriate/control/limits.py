@@ -45,6 +45,21 @@ def step_box_into(q: np.ndarray, q_lim: np.ndarray, step_max: np.ndarray, gain: 
     _clip(box, step_max[0], step_max[1], out=box)
 
 
+def step_box_lists(q: list, q_min: list, q_max: list, s: list, gain: float) -> tuple[list, list]:
+    """The same box on Python floats: (lb, ub) lists [rad] from lists of n numbers.
+
+    q, q_min, q_max [rad] (infinite bounds allowed), s = v_max * dt [rad]. For the few joints of
+    an arm this is cheaper than numpy (whose per-call cost exceeds the arithmetic here); the
+    numbers are those of :func:`step_box_into` (np.clip's max-then-min on each entry).
+    """
+    lb, ub = [], []
+    for x, a, b, m in zip(q, q_min, q_max, s):
+        lo, hi = (a - x) * gain, (b - x) * gain  # pink's configuration limit
+        lb.append(-m if lo < -m else (m if lo > m else lo))  # into [-v_max dt, v_max dt]
+        ub.append(-m if hi < -m else (m if hi > m else hi))
+    return lb, ub
+
+
 def outside(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, tol: float) -> np.ndarray:
     """Indices of the joints of ``q`` more than ``tol`` [rad] outside ``[q_min, q_max]``."""
     return np.flatnonzero((q < q_min - tol) | (q > q_max + tol))

@@ -38,7 +38,7 @@ from .box_qp import ActiveSetSolver
 from .config import ControlConfig
 from .convergence import ConvergenceMonitor, Outcome, Status
 from .global_ik import BranchPlan, BranchSearch, branch_solutions, reach_sphere
-from .limits import outside, step_box_into
+from .limits import outside, step_box_lists
 from .osqp_workspace import OSQPWorkspace
 from .qpsolvers_backend import QpsolversBackend
 from .robot_model import RobotModel
@@ -47,6 +47,7 @@ from .tasks import (axis_task, gaze_angle, gaze_task, horizon_task, orientation_
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _NAN = float("nan")
+_F8 = np.dtype(float)
 _KAPPA_MAX = 1e8  # cap on the adaptive LM factor
 
 
@@ -90,6 +91,10 @@ class QPController(KinematicSolver):
         self.v_max = np.minimum(v, cfg.max_joint_speed)  # [rad] / [s]
         finite = np.isfinite(self.q_min) & np.isfinite(self.q_max)
         self.q_posture = np.where(finite, 0.5 * (np.nan_to_num(self.q_min) + np.nan_to_num(self.q_max)), 0.0)
+        # the step's per-joint arithmetic (box, posture, clip, integration) runs on Python floats:
+        # for the few joints of an arm that is cheaper than a numpy call per vector operation
+        self._q_min_l, self._q_max_l = self.q_min.tolist(), self.q_max.tolist()
+        self._iq_l = self._iq.tolist()
 
         self.hand_frame = hand_frame
         self._hand_id = robot.frame_id(hand_frame) if hand_frame is not None else None
@@ -97,6 +102,12 @@ class QPController(KinematicSolver):
         self.eye_frames = eyes
         self._eye_ids = tuple(robot.frame_id(e) for e in eyes)
         self._frames = ((self._hand_id,) if self._hand_id is not None else ()) + self._eye_ids
+        # each frame's placement as views into the Pinocchio data (kept up to date by
+        # computeFrameJacobian): position (3,), rotation (3, 3) and its transpose
+        self._views = tuple((fid, self._data.oMf[fid].translation, self._data.oMf[fid].rotation)
+                            for fid in self._frames)
+        self._p_hand = self._views[0][1] if self._frames else None  # first frame's position
+        self._R_T = self._views[0][2].T if self._frames else None  # first frame's R^T (C order)
         self._first_eye = 0 if self._hand_id is None else 1  # index of the first eye in _frames
 
         if cfg.qp_backend == "osqp":
@@ -109,27 +120,34 @@ class QPController(KinematicSolver):
         self._shape_q = (model.nq,)
         self._refuse = cfg.outside_limits == "refuse"
         self._q_lim = np.array([self.q_min, self.q_max])  # (2, n) [rad]
-        self._box = np.empty((2, n))  # [rad] rows lb, ub of the step
-        self._lb, self._ub = self._box  # views of its rows
-        self._e6 = np.empty(6)  # pose error [m, rad], then cost- and gain-weighted
-        self._e6_pos, self._e6_rot = self._e6[:3], self._e6[3:]
+        self._lo: list = [0.0] * n  # [rad] the last step's box lb <= Delta_q <= ub (limits.py)
+        self._hi: list = [0.0] * n
+        self._rhs: list = [0.0] * n  # the last step's -c
+        self._hp_l: list | None = None  # the hand position target as Python floats
         self._Jw = np.empty((6, n))  # cost-weighted pose Jacobian
+        self._J_hand: np.ndarray | None = None  # the first frame's whole (6, nv) Jacobian
         self._g = np.empty(n)
         self._R_err = np.empty((3, 3))
         self._inv_gain2 = 1.0 / cfg.task_gain ** 2
-        self._e_ready: bytes | None = None  # kinematics key at which _e6 holds the hand's raw error
+        self._e_ready: bytes | None = None  # kinematics key at which _e_pos, _e_rot hold the hand's error
+        self._e_pos: list = [0.0] * 3  # [m] hand position error, world frame
+        self._e_rot: list = [0.0] * 3  # [rad] hand rotation vector, world frame
         self._w2_gain_pos = cfg.position_cost ** 2 * cfg.task_gain
         self._dt = _NAN
-        self._step_max = np.empty((2, 2, n))  # [rad] -v_max dt (rows of [0]), v_max dt ([1])
+        self._s_l: list = []  # [rad] v_max dt per joint
         self._H = np.empty((n, n))
-        self._c = np.empty(n)
         self._H_diag = self._H.reshape(-1)[:: n + 1]  # a view of H's diagonal
         self._targets_key: tuple | None = None  # values of the targets last validated
         gain = cfg.task_gain
         self._w2 = {k: getattr(cfg, f"{k}_cost") ** 2
                     for k in ("position", "orientation", "gaze", "horizon", "posture")}
         self._cost6 = np.repeat([cfg.position_cost, cfg.orientation_cost], 3)[:, None]  # pose rows
-        self._cost6_gain = self._cost6[:, 0] * cfg.task_gain
+        self._cost6_gain = (self._cost6[:, 0] * cfg.task_gain).tolist()
+        if self._sv.__class__ is slice:  # C J6 as one same-shape product over the whole Jacobian
+            self._cost_J = np.repeat(self._cost6, model.nv, axis=1)  # (6, nv)
+            self._Jw_all = np.empty((6, model.nv))
+            self._Jw = self._Jw_all[:, self._sv]  # a view: the controlled joints' columns
+        self._Jw_T = self._Jw.T
         self._k_posture = -self._w2["posture"] * gain  # c = k (q_ref - q) for the posture task
         self._cache_key = b""
         self._cache: tuple = ()
@@ -147,52 +165,72 @@ class QPController(KinematicSolver):
         self._twin: QPController | None = None  # scratch controller of plan's simulated reaches
         self.last_plan: BranchPlan | None = None  # the plan of the last solve_to
 
+    @property
+    def q_posture(self) -> np.ndarray:
+        """(n,) [rad] target of the posture task (mid-range by default; a caller may set it)."""
+        return self._q_posture
+
+    @q_posture.setter
+    def q_posture(self, value) -> None:
+        self._q_posture = np.array(value, dtype=float)
+        self._q_posture.flags.writeable = False  # the step reads its copy as Python floats
+        self._q_posture_l = self._q_posture.tolist()
+
     # -- kinematics ------------------------------------------------------------------------
-    def _kinematics(self, q: np.ndarray) -> tuple:
-        """(position [m], rotation, 6 x n Jacobian LOCAL_WORLD_ALIGNED) of each frame at q."""
-        key = q.tobytes()
+    def _kinematics(self, q: np.ndarray, key: bytes | None = None) -> tuple:
+        """(position [m], rotation, 6 x n Jacobian LOCAL_WORLD_ALIGNED) of each frame at q.
+
+        ``key``: ``q.tobytes()`` when the caller has it. Position and rotation are views into
+        the Pinocchio data: valid until the kinematics of another q.
+        """
+        if key is None:
+            key = q.tobytes()
         if key != self._cache_key:
             m, d, sv = self._model, self._data, self._sv
-            if len(self._frames) == 1:  # the usual case: one hand (or one eye)
-                fid = self._frames[0]
-                J = pin.computeFrameJacobian(m, d, q, fid, _LWA)
-                M = d.oMf[fid]
-                self._cache_key, self._cache = key, ((M.translation, M.rotation, J[:, sv]),)
-                return self._cache
-            out = []
-            for fid in self._frames:
-                J = pin.computeFrameJacobian(m, d, q, fid, _LWA)  # along the chain; sets d.oMf[fid]
-                M = d.oMf[fid]
-                out.append((M.translation, M.rotation, J[:, sv]))  # views: valid until the next q
-            self._cache_key, self._cache = key, tuple(out)
+            # computeFrameJacobian runs the chain's forward kinematics and sets d.oMf[fid]
+            if len(self._views) == 1:  # the usual case: one hand (or one eye)
+                fid, p, R = self._views[0]
+                self._J_hand = J = pin.computeFrameJacobian(m, d, q, fid, _LWA)
+                self._cache = ((p, R, J[:, sv]),)
+            else:
+                Js = [pin.computeFrameJacobian(m, d, q, fid, _LWA) for fid, _, _ in self._views]
+                self._cache = tuple((p, R, J[:, sv]) for (_, p, R), J in zip(self._views, Js))
+                self._J_hand = Js[0] if Js else None
+            self._cache_key = key
         return self._cache
 
     def errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
         """Position [m], rotation [rad] and gaze [rad] errors at ``q`` (nan: task not active)."""
         out = self._errors(self._check_q(q), targets)
-        self._e_ready = None  # the hand error buffer may hold other targets' error now
+        self._e_ready = None  # the hand error buffers may hold other targets' error now
         return out
 
-    def _errors(self, q: np.ndarray, targets: Targets) -> tuple[float, float, float]:
-        """The errors at q; leaves the hand's raw error in ``_e6`` for the next step's task."""
-        kin = self._kinematics(q)
+    def _errors(self, q: np.ndarray, targets: Targets, key: bytes | None = None,
+                hp_l: list | None = None) -> tuple[float, float, float]:
+        """The errors at q; leaves the hand's raw errors in ``_e_pos``, ``_e_rot`` for the next
+        step's task (as tasks.position_task and tasks.orientation_task, in Python floats).
+        ``key``: q.tobytes() if known; ``hp_l``: the position target as floats if known."""
+        kin = self._kinematics(q, key)
         pe = re = ge = _NAN
         E = 0.0
         hp, hr, gp = targets.hand_position, targets.hand_rotation, targets.gaze_point
         w2 = self._w2
         if hp is not None:
-            np.subtract(hp, kin[0][0], out=self._e6_pos)  # as tasks.position_task
-            e0, e1, e2 = self._e6_pos.tolist()
+            self._hand_error(_floats(hp) if hp_l is None else hp_l, hr)  # kept for the next step's task
+            e0, e1, e2 = self._e_pos
             pe2 = e0 * e0 + e1 * e1 + e2 * e2
             pe = math.sqrt(pe2)
             E = w2["position"] * pe2
-        if hr is not None:
-            np.copyto(self._e6_rot, pin.log3(np.dot(hr, kin[0][1].T, out=self._R_err)))  # tasks.orientation_task
-            e3, e4, e5 = self._e6_rot.tolist()
+            if hr is not None:
+                e3, e4, e5 = self._e_rot
+                re2 = e3 * e3 + e4 * e4 + e5 * e5
+                re = math.sqrt(re2)  # the rotation angle
+                E += w2["orientation"] * re2
+        elif hr is not None:  # the rotation only: log3(R_target R^T), as tasks.orientation_task
+            e3, e4, e5 = pin.log3(np.dot(hr, self._R_T, out=self._R_err)).tolist()
             re2 = e3 * e3 + e4 * e4 + e5 * e5
-            re = math.sqrt(re2)  # the rotation angle
+            re = math.sqrt(re2)
             E += w2["orientation"] * re2
-        self._e_ready = self._cache_key  # _e6 is the hand's error at this q
         ha = targets.hand_axis
         if ha is not None:
             re = _axis_angle(kin[0][1][:, 0], ha)
@@ -243,10 +281,17 @@ class QPController(KinematicSolver):
 
     # -- one step ----------------------------------------------------------------------------
     def step(self, q: np.ndarray, targets: Targets, dt: float) -> StepResult:
-        """One step of ``dt`` [s] from ``q`` (nq,) towards ``targets``; see the module docstring."""
+        """One step of ``dt`` [s] from ``q`` (nq,) towards ``targets``; see the module docstring.
+
+        Vectors of one number per joint (box, posture, linear term, step) are Python lists: an
+        arm has a few joints, and a numpy call costs more than the arithmetic it does (the
+        matrices, H and the Jacobians, stay numpy arrays).
+        """
         cfg = self.cfg
-        q = np.asarray(q, dtype=float)
-        if q.shape != self._shape_q or q.tobytes() != self._cache_key:  # else: last step's result
+        if q.__class__ is not np.ndarray or q.dtype is not _F8:
+            q = np.asarray(q, dtype=float)
+        key_q = q.tobytes()
+        if key_q != self._cache_key or q.shape != self._shape_q:  # else: last step's result
             self._check_q(q)
         hp, hr, gp, ha = targets.hand_position, targets.hand_rotation, targets.gaze_point, targets.hand_axis
         key = _targets_key(hp, hr, gp, ha)
@@ -257,44 +302,49 @@ class QPController(KinematicSolver):
                 self._ref = self._ref_key = None
             self._kappa = 1.0  # new targets: plain LM damping again
             self._e_ready = None
+            self._hp_l = None if hp is None else _floats(hp)
         if dt != self._dt:
             if not (dt > 0.0 and math.isfinite(dt)):
                 raise ControlError(f"control step dt = {dt!r} s must be a positive number")
             self._dt = dt
             s = self.v_max * dt
-            self._step_max[0], self._step_max[1] = -s, s
+            self._s_l = s.tolist()
             self._step_max_max = float(s.max())
-        qc = q[self._sq] if not self._cont else self._coords.get(q)
+        ql = q.tolist()
+        qc = ql[self._sq] if self._sq.__class__ is slice else self._coords.get_list(ql)  # one per joint
         if self._refuse:
-            self._refuse_outside(qc)
-        box = self._box
-        step_box_into(qc, self._q_lim, self._step_max, cfg.limit_gain, box)
+            self._refuse_outside(np.array(qc))
+        lo, hi = step_box_lists(qc, self._q_min_l, self._q_max_l, self._s_l, cfg.limit_gain)
 
-        # objective 1/2 dq^T H dq + c^T dq: the tasks (cost-weighted), posture and LM damping
-        w2, gain, lm, H, c = self._w2, cfg.task_gain, cfg.lm_damping, self._H, self._c
+        # objective 1/2 dq^T H dq + c^T dq: the tasks (cost-weighted), posture and LM damping;
+        # the linear term is kept as rhs = -c (the active set solves H dq = rhs)
+        w2, gain, lm, H = self._w2, cfg.task_gain, cfg.lm_damping, self._H
         ref = self._ref
-        if ref is None:
-            np.subtract(self.q_posture, qc, out=c)  # posture_task(qc, q_posture), scaled
-            c *= self._k_posture
-        else:  # a planned reach: the posture task pulls towards the chosen branch's solution
-            if self._cont:
-                c[:] = self._coords.difference(ref, qc)
-            else:
-                np.subtract(ref, qc, out=c)
-            c *= -self._w2_ref * gain
         E0 = 0.0  # sum of cost^2 |e|^2 over the tasks, before the step
         Eh0 = 0.0  # the horizon task's share
         first = True
-        kin = self._kinematics(q)
-        if hp is not None and hr is not None:  # both as one 6-D task, rows weighted by cost
-            p, R, J6 = kin[0]
-            E0 += self._add_pose_task(H, c, p, R, J6, hp, hr)  # = pose_task, into buffers
+        kin = self._kinematics(q, key_q)
+        g = None  # the hand task's J^T C^2 gain e (n floats)
+        if hp is not None:
+            if hr is not None:  # both as one 6-D task, rows weighted by cost
+                E0, g = self._pose_task(H, kin[0][2], self._hp_l, hr)  # = pose_task
+            else:
+                E0, g = self._position_task(H, kin[0][2], self._hp_l)  # = position_task
             first = False
-        elif hp is not None:
-            p, _, J6 = kin[0]
-            E0 += self._add_position_task(H, c, p, J6, hp)  # = position_task, into buffers
-            first = False
-        elif hr is not None:
+        if ref is None:  # posture_task(qc, q_posture), scaled: c = k (q_posture - qc) - g
+            k, qp = self._k_posture, self._q_posture_l
+            if g is None:
+                rhs = [-((p - x) * k) for p, x in zip(qp, qc)]
+            else:
+                rhs = [gi - (p - x) * k for p, x, gi in zip(qp, qc, g)]
+        else:  # a planned reach: the posture task pulls towards the chosen branch's solution
+            d0 = self._coords.difference(ref, np.array(qc)) if self._cont else ref - np.array(qc)
+            c = d0 * (-self._w2_ref * gain)
+            rhs = [-v for v in c.tolist()] if g is None else [gi - v for v, gi in zip(c.tolist(), g)]
+        other = (hr is not None and hp is None) or ha is not None or gp is not None
+        if other:  # the other tasks add into c as an array
+            c = np.negative(np.array(rhs))
+        if hr is not None and hp is None:
             _, R, J6 = kin[0]
             E0 += _add_task(H, c, first, w2["orientation"], gain, *orientation_task(R, J6, hr))
             first = False
@@ -315,89 +365,109 @@ class QPController(KinematicSolver):
         if first:
             H.fill(0.0)
         mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt
-        self._H_diag += (w2["posture"] if ref is None else self._w2_ref) + mu
+        np.add(self._H_diag, (w2["posture"] if ref is None else self._w2_ref) + mu, self._H_diag)
+        if other:
+            rhs = np.negative(c).tolist()
+        self._lo, self._hi, self._rhs = lo, hi, rhs  # this step's QP (with H): last_qp()
 
-        lb, ub = self._lb, self._ub
-        x = self._active_set.solve(H, c, lb, ub) if self._active_set is not None else None
-        backend = x is None
-        if backend:
-            self.backend_steps += 1
-            x = self.backend.solve(H, c, lb, ub)
-        dq = _clip(x, lb, ub)  # the final clip: no limit is ever exceeded
+        x = self._active_set.solve_lists(H, rhs, lo, hi) if self._active_set is not None else None
         excess, status = 0.0, "solved"
-        if backend and not self.backend.solved:  # a solved QP is inside its box to solver precision; else
-            # (OSQP's iteration limit, or a backend that reports no status) clip and check
-            x -= dq
-            excess = float(np.max(np.abs(x)))  # [rad]
-            if excess > self._step_max_max:  # further out than a whole step: not a solution
-                raise ControlError(
-                    f"QP solver {cfg.qp_backend!r} returned a step {excess:.2e} rad outside the "
-                    f"joint limits ({self.backend.status})"
-                )
-            status = self.backend.status
-        q_next = q.copy()
+        if x is None:  # the QP backend
+            self.backend_steps += 1
+            lb, ub = np.array(lo), np.array(hi)
+            xa = self.backend.solve(H, np.negative(np.array(rhs)), lb, ub)
+            dqa = _clip(xa, lb, ub)  # the final clip: no limit is ever exceeded
+            if not self.backend.solved:  # a solved QP is inside its box to solver precision; else
+                # (OSQP's iteration limit, or a backend that reports no status) clip and check
+                excess = float(np.max(np.abs(xa - dqa)))  # [rad]
+                if excess > self._step_max_max:  # further out than a whole step: not a solution
+                    raise ControlError(
+                        f"QP solver {cfg.qp_backend!r} returned a step {excess:.2e} rad outside the "
+                        f"joint limits ({self.backend.status})"
+                    )
+                status = self.backend.status
+            x = xa.tolist()
+        # the final clip (no limit is ever exceeded; np.clip's numbers), the joints after the
+        # step and the step's velocity, joint by joint
+        dq, qn, rate = [], [], []
+        for v, a, b, x0 in zip(x, lo, hi, qc):
+            v = a if v < a else (b if v > b else v)
+            dq.append(v)
+            qn.append(x0 + v)
+            rate.append(v / dt)
         if self._cont:  # as pin.integrate: the angle advances, (cos, sin) written back
-            self._coords.put(q_next, qc + dq)
+            self._coords.put_list(ql, qn)
+        elif self._sq.__class__ is slice:
+            ql[self._sq] = qn
         else:
-            q_next[self._sq] += dq
-        pe, re, ge = self._errors(q_next, targets)
+            for i, v in zip(self._iq_l, qn):
+                ql[i] = v
+        q_next = np.array(ql)
+        pe, re, ge = self._errors(q_next, targets, None, self._hp_l)
         E1 = self._E_after
         if Eh0:  # a step that levels the eyes is no overshoot for a gaze error it raises a little
             E0 += Eh0
             E1 += w2["horizon"] * sum(k[1][2, 1] ** 2 for k in self._kinematics(q_next)[self._first_eye:])
         if ref is not None:  # the overshoot test sees the posture reference's share too
-            if self._cont:
-                d0, d1 = self._coords.difference(ref, qc), self._coords.difference(ref, qc + dq)
-            else:
-                d0, d1 = ref - qc, ref - q_next[self._sq]
+            d1 = self._coords.difference(ref, np.array(qn)) if self._cont else ref - q_next[self._sq]
             E0 += self._w2_ref * float(d0 @ d0)
             E1 += self._w2_ref * float(d1 @ d1)
         # adaptive LM: a step that raised the error overshot (near a singularity or a local
         # minimum on a limit, where |e|^2 damps too little): damp more until the error falls
         self._kappa = min(self._kappa * 4.0, _KAPPA_MAX) if E1 > E0 else max(self._kappa * 0.5, 1.0)
-        dq /= dt
-        return StepResult(
-            q=q_next, dq=dq, position_error=pe, rotation_error=re, gaze_error=ge,
-            info={"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": status},
-        )
+        return StepResult(q_next, np.array(rate), pe, re, ge,
+                          {"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": status})
 
-    def _add_position_task(self, H, c, p, J6, hp) -> float:
-        """H = cost^2 J^T J, c -= cost^2 gain J^T e of the position task (tasks.position_task).
+    def last_qp(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """H (n, n), c (n,), lb, ub (n,) of the last step's QP, as arrays (tests, diagnostics)."""
+        return self._H.copy(), np.negative(np.array(self._rhs)), np.array(self._lo), np.array(self._hi)
 
-        Returns ``cost^2 |e|^2``, the task's share of the Levenberg-Marquardt damping.
-        """
-        e = self._e6_pos
+    def _hand_error(self, hp: list, hr) -> None:
+        """The hand's errors at the cached kinematics: ``_e_pos`` [m] = p_target - p
+        (tasks.position_task; hp as Python floats) and, with ``hr``, ``_e_rot`` [rad] =
+        log3(R_target R^T) (tasks.orientation_task), both in the world frame, as Python floats."""
+        h0, h1, h2 = hp
+        p0, p1, p2 = self._p_hand.tolist()
+        self._e_pos = [h0 - p0, h1 - p1, h2 - p2]
+        if hr is not None:
+            self._e_rot = pin.log3(np.dot(hr, self._R_T, self._R_err)).tolist()  # out: positional, cheaper
+        self._e_ready = self._cache_key
+
+    def _position_task(self, H, J6, hp: list) -> tuple[float, list]:
+        """H = cost^2 J^T J of the position task (tasks.position_task) and g = cost^2 gain J^T e
+        (c gets -g); returns (``cost^2 |e|^2``, the task's share of the Levenberg-Marquardt
+        damping, g as a list)."""
         if self._e_ready is not self._cache_key:  # else: left there by the last step's _errors
-            np.subtract(hp, p, out=e)
+            self._hand_error(hp, None)
         self._e_ready = None
+        e = self._e_pos
         J = J6[:3]
-        np.dot(J.T, J, out=H)
+        np.dot(J.T, J, H)
         w2 = self._w2["position"]
         if w2 != 1.0:
             H *= w2
-        g = np.dot(e, J, out=self._g)
-        if self._w2_gain_pos != 1.0:
-            g *= self._w2_gain_pos
-        c -= g
-        e0, e1, e2 = e.tolist()
-        return w2 * (e0 * e0 + e1 * e1 + e2 * e2)
+        k = self._w2_gain_pos
+        g = np.dot(np.array(e), J, self._g).tolist()
+        e0, e1, e2 = e
+        return w2 * (e0 * e0 + e1 * e1 + e2 * e2), ([v * k for v in g] if k != 1.0 else g)
 
-    def _add_pose_task(self, H, c, p, R, J6, hp, hr) -> float:
-        """H = (C J)^T (C J), c -= gain (C J)^T C e of the pose task (tasks.pose_task), C = diag(cost).
-
-        Returns ``|C e|^2``, the task's share of the Levenberg-Marquardt damping.
-        """
-        e, Jw = self._e6, self._Jw
+    def _pose_task(self, H, J6, hp: list, hr) -> tuple[float, list]:
+        """H = (C J)^T (C J) of the pose task (tasks.pose_task), C = diag(cost), and
+        g = gain (C J)^T C e (c gets -g); returns (``|C e|^2``, the task's share of the
+        Levenberg-Marquardt damping, g as a list)."""
         if self._e_ready is not self._cache_key:  # else: left there by the last step's _errors
-            np.subtract(hp, p, out=self._e6_pos)
-            np.copyto(self._e6_rot, pin.log3(np.dot(hr, R.T, out=self._R_err)))
+            self._hand_error(hp, hr)
         self._e_ready = None
-        e *= self._cost6_gain  # gain C e
-        np.multiply(J6, self._cost6, out=Jw)
-        np.dot(Jw.T, Jw, out=H)
-        c -= np.dot(e, Jw, out=self._g)
-        e0, e1, e2, e3, e4, e5 = e.tolist()
-        return (e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4 + e5 * e5) * self._inv_gain2
+        e = [a * b for a, b in zip(self._e_pos + self._e_rot, self._cost6_gain)]  # gain C e
+        Jw = self._Jw
+        if self._sv.__class__ is slice:
+            np.multiply(self._J_hand, self._cost_J, self._Jw_all)  # Jw is a view of its columns
+        else:
+            np.multiply(J6, self._cost6, Jw)
+        np.dot(self._Jw_T, Jw, H)
+        e0, e1, e2, e3, e4, e5 = e
+        return ((e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4 + e5 * e5) * self._inv_gain2,
+                np.dot(np.array(e), Jw, self._g).tolist())
 
     # -- a planned reach -----------------------------------------------------------------------
     def plan(self, q: np.ndarray, targets: Targets, dt: float | None = None,
@@ -519,13 +589,18 @@ def _targets_key(hp, hr, gp, ha=None) -> tuple | None:
     """Shapes and bytes of the target arrays (None when one is not a numpy array)."""
     try:
         return (
-            None if hp is None else (hp.shape, hp.tobytes()),
-            None if hr is None else (hr.shape, hr.tobytes()),
-            None if gp is None else (gp.shape, gp.tobytes()),
-            None if ha is None else (ha.shape, ha.tobytes()),
+            None if hp is None else hp.shape, None if hp is None else hp.tobytes(),
+            None if hr is None else hr.shape, None if hr is None else hr.tobytes(),
+            None if gp is None else gp.shape, None if gp is None else gp.tobytes(),
+            None if ha is None else ha.shape, None if ha is None else ha.tobytes(),
         )
     except AttributeError:
         return None
+
+
+def _floats(v) -> list:
+    """The numbers of an array (or a sequence) as a list of Python floats."""
+    return v.tolist() if v.__class__ is np.ndarray else np.asarray(v, dtype=float).tolist()
 
 
 def _as_slice(idx: np.ndarray) -> slice | np.ndarray:

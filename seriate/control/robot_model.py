@@ -10,6 +10,7 @@ solvers' steps, limits and posture are written in.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -148,6 +149,19 @@ class JointCoordinates:
         self._iq_plain = idx_q[~continuous]
         self._cont = np.flatnonzero(continuous)
         self._iq_cos = idx_q[continuous]
+        self._items = list(zip(idx_q.tolist(), continuous.tolist()))  # (index in q, continuous)
+
+    def get_list(self, q: list) -> list:
+        """The same from q as a list of Python floats (math.atan2: the numbers of :meth:`get`)."""
+        return [math.atan2(q[i + 1], q[i]) if c else q[i] for i, c in self._items]
+
+    def put_list(self, q: list, x: list) -> None:
+        """Write the coordinates x (a list of n) into q, a list of nq Python floats (in place)."""
+        for (i, c), v in zip(self._items, x):
+            if c:
+                q[i], q[i + 1] = math.cos(v), math.sin(v)
+            else:
+                q[i] = v
 
     def get(self, q: np.ndarray) -> np.ndarray:
         """(n,) coordinates of the controlled joints at q."""

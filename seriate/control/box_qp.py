@@ -75,16 +75,17 @@ class ActiveSetSolver:
             # the gradient g = H x + c on the held rows: the bounds' multipliers
             gl = np.dot(H, x).tolist() if held else xl
             settled = True
+            tol = _TOL
             for i in rng:
                 s = side[i]
                 if s == 0:
-                    if xl[i] < lo[i] - _TOL:
+                    if xl[i] < lo[i] - tol:
                         side[i] = -1
                         settled = False
-                    elif xl[i] > hi[i] + _TOL:
+                    elif xl[i] > hi[i] + tol:
                         side[i] = 1
                         settled = False
-                elif (gl[i] - rhs[i] < -_TOL) if s < 0 else (gl[i] - rhs[i] > _TOL):  # g = H x + c: the bound pulls
+                elif (gl[i] - rhs[i] < -tol) if s < 0 else (gl[i] - rhs[i] > tol):  # g = H x + c: the bound pulls
                     side[i] = 0
                     settled = False
             if settled:

@@ -314,7 +314,6 @@ class QPController(KinematicSolver):
         qc = ql[self._sq] if self._sq.__class__ is slice else self._coords.get_list(ql)  # one per joint
         if self._refuse:
             self._refuse_outside(np.array(qc))
-        lo, hi = step_box_lists(qc, self._q_min_l, self._q_max_l, self._s_l, cfg.limit_gain)
 
         # objective 1/2 dq^T H dq + c^T dq: the tasks (cost-weighted), posture and LM damping;
         # the linear term is kept as rhs = -c (the active set solves H dq = rhs)
@@ -331,13 +330,20 @@ class QPController(KinematicSolver):
             else:
                 E0, g = self._position_task(H, kin[0][2], self._hp_l)  # = position_task
             first = False
-        if ref is None:  # posture_task(qc, q_posture), scaled: c = k (q_posture - qc) - g
-            k, qp = self._k_posture, self._q_posture_l
-            if g is None:
-                rhs = [-((p - x) * k) for p, x in zip(qp, qc)]
-            else:
-                rhs = [gi - (p - x) * k for p, x, gi in zip(qp, qc, g)]
-        else:  # a planned reach: the posture task pulls towards the chosen branch's solution
+        if ref is None and g is not None:  # the usual step: the box and rhs in one pass over the joints
+            lo, hi, rhs = [], [], []
+            gl, k = cfg.limit_gain, self._k_posture
+            for x, a, b, m, p, gi in zip(qc, self._q_min_l, self._q_max_l, self._s_l, self._q_posture_l, g):
+                u, v = (a - x) * gl, (b - x) * gl  # the box of limits.step_box_lists
+                lo.append(-m if u < -m else (m if u > m else u))
+                hi.append(-m if v < -m else (m if v > m else v))
+                rhs.append(gi - (p - x) * k)  # posture_task(qc, q_posture), scaled: c = k (q_posture - qc) - g
+        else:
+            lo, hi = step_box_lists(qc, self._q_min_l, self._q_max_l, self._s_l, cfg.limit_gain)
+        if ref is None and g is None:
+            k = self._k_posture
+            rhs = [-((p - x) * k) for p, x in zip(self._q_posture_l, qc)]
+        elif ref is not None:  # a planned reach: the posture task pulls towards the chosen branch's solution
             d0 = self._coords.difference(ref, np.array(qc)) if self._cont else ref - np.array(qc)
             c = d0 * (-self._w2_ref * gain)
             rhs = [-v for v in c.tolist()] if g is None else [gi - v for v, gi in zip(c.tolist(), g)]
@@ -458,14 +464,15 @@ class QPController(KinematicSolver):
         if self._e_ready is not self._cache_key:  # else: left there by the last step's _errors
             self._hand_error(hp, hr)
         self._e_ready = None
-        e = [a * b for a, b in zip(self._e_pos + self._e_rot, self._cost6_gain)]  # gain C e
+        (e0, e1, e2), (e3, e4, e5) = self._e_pos, self._e_rot
+        k0, k1, k2, k3, k4, k5 = self._cost6_gain
+        e0, e1, e2, e3, e4, e5 = e = [e0 * k0, e1 * k1, e2 * k2, e3 * k3, e4 * k4, e5 * k5]  # gain C e
         Jw = self._Jw
         if self._sv.__class__ is slice:
             np.multiply(self._J_hand, self._cost_J, self._Jw_all)  # Jw is a view of its columns
         else:
             np.multiply(J6, self._cost6, Jw)
         np.dot(self._Jw_T, Jw, H)
-        e0, e1, e2, e3, e4, e5 = e
         return ((e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 + e4 * e4 + e5 * e5) * self._inv_gain2,
                 np.dot(np.array(e), Jw, self._g).tolist())
 

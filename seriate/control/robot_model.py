@@ -149,17 +149,21 @@ class JointCoordinates:
         self._iq_plain = idx_q[~continuous]
         self._cont = np.flatnonzero(continuous)
         self._iq_cos = idx_q[continuous]
-        self._items = list(zip(idx_q.tolist(), continuous.tolist()))  # (index in q, continuous)
+        # per joint (index in q, index of the sine in q for a continuous joint, else 0)
+        self._items = [(i, i + 1 if c else 0) for i, c in zip(idx_q.tolist(), continuous.tolist())]
 
     def get_list(self, q: list) -> list:
         """The same from q as a list of Python floats (math.atan2: the numbers of :meth:`get`)."""
-        return [math.atan2(q[i + 1], q[i]) if c else q[i] for i, c in self._items]
+        atan2 = math.atan2
+        return [atan2(q[j], q[i]) if j else q[i] for i, j in self._items]
 
     def put_list(self, q: list, x: list) -> None:
         """Write the coordinates x (a list of n) into q, a list of nq Python floats (in place)."""
-        for (i, c), v in zip(self._items, x):
-            if c:
-                q[i], q[i + 1] = math.cos(v), math.sin(v)
+        cos, sin = math.cos, math.sin
+        for (i, j), v in zip(self._items, x):
+            if j:
+                q[i] = cos(v)
+                q[j] = sin(v)
             else:
                 q[i] = v
 

@@ -234,7 +234,7 @@ def main() -> int:
         })
     worst = max(s["ratio"] for s in summary)
     print(json.dumps({"benchmark": "ik_bench", "targets_per_robot": args.targets, "robots": summary,
-                      "ratio": round(worst, 3), "target": 0.333}))
+                      "ratio": round(worst, 3), "target": 0.25}))  # issue 12: a quarter of pink's time
     return 0
 
 

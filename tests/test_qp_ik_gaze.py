@@ -95,8 +95,8 @@ def test_the_horizon_task_keeps_the_image_level_while_gazing():
     q0[robot.model.joints[robot.model.getJointId("torso_roll")].idx_q] = 0.3  # [rad] leaning (not controlled)
     centre = 0.5 * (robot.frame_pose(q0, EYES[0])[0] + robot.frame_pose(q0, EYES[1])[0])
     point = centre + np.array([0.4, 0.15, -0.35])  # down on the table, to the side
-    level = QPController(robot, GAZE_JOINTS, eye_frames=EYES)
-    free = QPController(robot, GAZE_JOINTS, eye_frames=EYES, config=ControlConfig(horizon_cost=0.0))
+    level = QPController(robot, GAZE_JOINTS, eye_frames=EYES, config=ControlConfig(horizon_cost=0.2))
+    free = QPController(robot, GAZE_JOINTS, eye_frames=EYES)  # the default: off
     q_level, q_free = q0.copy(), q0.copy()
     for _ in range(300):
         q_level = level.step(q_level, Targets(gaze_point=point), DT).q

@@ -25,9 +25,10 @@ class ControlConfig:
     orientation_cost: float = param(0.5, lo=0.0, lo_open=True, unit="1/rad", doc="cost of the hand orientation task")
     gaze_cost: float = param(1.0, lo=0.0, lo_open=True, unit="1/rad", doc="cost of the gaze task")
     horizon_cost: float = param(
-        0.2, lo=0.0, hi=10.0,
+        0.0, lo=0.0, hi=10.0,
         doc="cost of the horizon task (QP): each eye's image horizontal kept level, the roll the gaze "
-            "task leaves free (0: off; docs/control.md)",
+            "task leaves free (0: off, as for the caretaker, whose eyes render nothing; the child's arm "
+            "sets imitation.horizon_cost; docs/control.md)",
     )
     posture_cost: float = param(
         1e-3, lo=0.0, hi=1.0, unit="1/rad", doc="cost of the posture regulariser (pulls towards mid-range)"

@@ -39,7 +39,8 @@ class Executor:
     def __init__(self, scene, cfg: ImitationConfig, control: ControlConfig | None = None,
                  on_step: list[Callable] | None = None):
         self.scene, self.cfg = scene, cfg
-        control = dataclasses.replace(control or ControlConfig(), orientation_cost=cfg.orientation_cost)
+        control = dataclasses.replace(control or ControlConfig(), orientation_cost=cfg.orientation_cost,
+                                      horizon_cost=cfg.horizon_cost)  # its eyes are the model's camera
         # the caretaker's servo pins its idle palm in the world while the acting arm's solver
         # moves the trunk; for the seated child (palms start in its lap) that contorts the idle
         # arm and its next reach stalls. The child's idle arm simply rides with the trunk.

@@ -86,6 +86,11 @@ class ImitationConfig:
         3.0, lo=0.0, lo_open=True, unit="1/rad",
         doc="cost of the hand orientation task of the child's arm (keeps a carried cup upright)",
     )
+    horizon_cost: float = param(
+        0.2, lo=0.0, hi=10.0,
+        doc="cost of the horizon task of the child's controller (QP): its eye images, which the model "
+            "sees, kept level while it reaches and gazes (0: off; docs/control.md)",
+    )
     motor_gain: float = param(
         0.3, lo=0.0, lo_open=True, hi=1.0,
         doc="position gain of the joint servos in the imitation world (the child's arm holds a cup level)",

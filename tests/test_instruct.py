@@ -21,19 +21,44 @@ COLOURS = ["red", "yellow", "green", "blue", "purple"]
 HANDS = ["caretaker.left_hand", "caretaker.right_hand", "child.left_hand", "child.right_hand"]
 
 
+def _cup_units():
+    """(5, 45) the feature-value units of the five cups as the child sees them (ground truth)."""
+    from seriate.speech.instruction import static_frames
+    from seriate.words.learner import value_units
+    from seriate.words.perception import word_units_of
+
+    frames, _ = static_frames(instruction_config(seed=7), 7, 0.5)
+    f = frames[-1]
+    return value_units(word_units_of(f.units)[[f.object_ids.index(c) for c in CUPS]])
+
+
+CUP_UNITS = None
+
+
 def taught_child(strength=0.3):
     """A child whose colour words are bound to their cups (OR associations, as a grown child's
     are), "small" / "big" weakly to the small / big cups, and the frame words spread over every
-    object, hands included (they set nothing apart)."""
+    object, hands included (they set nothing apart); each word heard 1 s while the child attended
+    the cups it is bound to (all five for the frame words), so that its selectivity is learned
+    statistics too (the colour words' high, the frame words' 0)."""
+    global CUP_UNITS
+    if CUP_UNITS is None:
+        CUP_UNITS = _cup_units()
     words = ["look", "at", "the", "cup", "small", "big"] + COLOURS
     L = WordLearner(WordsConfig(), tuple(CUPS + HANDS), 1, tuple(words))
     L._m[0] = 1.0
+    L._m0[0] = 5.0
+    L._B0[0] = CUP_UNITS.sum(axis=0)
     for k, c in enumerate(COLOURS):
         L.A[0, L.words.index(c), k] = strength
+        L._B[0, L.words.index(c)] = CUP_UNITS[k]
     L.A[0, L.words.index("small"), :2] = strength / 3
+    L._B[0, L.words.index("small")] = CUP_UNITS[:2].mean(axis=0)
     L.A[0, L.words.index("big"), 3:5] = strength / 3
+    L._B[0, L.words.index("big")] = CUP_UNITS[3:5].mean(axis=0)
     for w in ("look", "at", "the", "cup"):
         L.A[0, L.words.index(w)] = 0.1
+        L._B[0, L.words.index(w)] = CUP_UNITS.mean(axis=0)
     return L
 
 

@@ -37,9 +37,9 @@ def test_the_sentence_forms():
     assert put_sentence([[R]], B, TABLE) == words("put the red cup in the blue cup")
     assert put_sentence([[R]], B, TABLE, SIZE) == words("put the smaller cup in the bigger cup")
     assert put_sentence([[R], [G]], B, TABLE) == words("put the red cup and the green cup in the blue cup")
-    assert put_sentence([[Y, R]], B, TABLE, SIZE) == words("put the cup with the red cup in it in the big cup")
+    assert put_sentence([[Y, R]], B, TABLE, SIZE) == words("put the yellow cup with the red cup in it in the big cup")
     assert put_sentence([[G, Y, R]], B, TABLE, COLOUR) == words(
-        "put the cup with the cup with the red cup in it in it in the blue cup")
+        "put the green cup with the yellow cup with the red cup in it in it in the blue cup")
 
 
 def _fake_scene(n=4):
@@ -82,14 +82,15 @@ def test_speech_config_is_a_section():
         load_config(None, {"speech.noise": 1.5})
 
 
-def _demo(speech: bool, strategy: str = "pairing", n: int = 2, seed: int = 5):
+def _demo(speech: bool, strategy: str = "pairing", n: int = 2, seed: int = 5, pause: bool = False):
     from seriate.episode import Timings, demonstrate
 
-    cfg = load_config(None, {"world.n_cups": n, "demo.strategy": strategy, "speech.enabled": speech})
+    cfg = load_config(None, {"world.n_cups": n, "demo.strategy": strategy, "speech.enabled": speech,
+                             "speech.pause": pause})
     return demonstrate(cfg, seed, Timings(), watch=False, keep_log=True)
 
 
-def test_narration_leaves_the_physics_bit_identical(tmp_path):
+def test_narration_without_pauses_leaves_the_physics_bit_identical(tmp_path):
     silent, spoken = _demo(False), _demo(True)
     a, b = silent.log.arrays(), spoken.log.arrays()
     assert a.keys() == b.keys()
@@ -112,6 +113,52 @@ def test_narration_leaves_the_physics_bit_identical(tmp_path):
     assert utt[0]["t"] < grasp["t"]  # the caretaker names the cup as it reaches for it
     from seriate.words.child import Utterance
     assert utterances_json([Utterance(1.0, ("a", "b"))]) == [{"t": 1.0, "words": ["a", "b"]}]
+
+
+def test_the_caretaker_waits_for_its_look_sentence_then_moves_and_says_the_put_sentence(tmp_path):
+    """speech.pause (default): as its gaze turns to the cup it names it ("look at ...") with its arms
+    still, and reaches for it only when the sentence has been said; the put sentence goes with the move."""
+    silent, paused = _demo(False), _demo(True, pause=True)
+    sp = paused.spoken
+    assert [s.about for s in sp] == ["look", "put", "look"]
+    look, put = sp[0].utterance, sp[1].utterance
+    assert look.words[:2] == ("look", "at") and look.t == pytest.approx(sp[0].event_t)
+    end = look.t + len(look.words) * 0.6
+    assert put.t == pytest.approx(end)  # the move (and its sentence) starts when the look sentence ends
+    arr = paused.log.arrays()
+    t = arr["t"]
+    during = (t > look.t + 0.05) & (t < end - 0.05)
+    hands = arr["hand_pos"][during]
+    assert np.abs(hands - hands[0]).max() < 2e-3  # [m] the arms still while it speaks
+    assert paused.demo.duration > silent.demo.duration + (end - look.t)  # the pauses, at a move and at rest
+    assert paused.demo.outcome.matches and silent.demo.outcome.matches
+
+
+def test_a_child_carried_over_episodes_starts_each_with_its_word_units_at_rest(tmp_path):
+    """Each episode has its own clock: the words heard at the end of one are not heard again at the
+    start of the next (a child carried in memory learns as one saved and loaded between them)."""
+    from seriate.episode import Timings, demonstrate
+    from seriate.vision.stream import load_stream
+    from seriate.words.child import Utterance, listen_and_watch
+
+    cfg = load_config(None, {"world.n_cups": 2, "demo.strategy": "pairing", "camera.source": "ground_truth",
+                             "speech.enabled": False})
+    path = tmp_path / "features.npz"
+    demonstrate(cfg, 5, Timings(), record_stream=str(path), watch=True)
+    frames = load_stream(path)
+    late = float(frames[-1].t) - 0.3  # a word heard just before the end
+    child = listen_and_watch(frames, [Utterance(late, ("wug",))])
+    A = child.A.copy()
+    again = listen_and_watch(frames, [], child)  # a second, silent episode
+    assert np.array_equal(again.A, A) and not again.V.any()
+    # watching with words (the gaze-off measurement): no word heard is the observer as always
+    from seriate.model.observer import observe
+    from seriate.words.child import watch_with_words
+
+    plain = observe(frames, cfg.model, record=False)
+    quiet = watch_with_words(frames, [], child, cfg.model)
+    assert quiet.demonstrated_steps() == plain.demonstrated_steps() and np.array_equal(quiet.W_P, plain.W_P)
+    assert np.array_equal(child.A, A)  # it only listens
 
 
 def test_a_narrated_recording_carries_its_utterances_and_the_child_listens(tmp_path):

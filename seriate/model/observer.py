@@ -107,10 +107,12 @@ class Observer:
         if not frame.t > self.t_prev:
             raise StreamError(f"frame times must increase: t={frame.t} s after t={self.t_prev} s")
 
-    def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None) -> AttentionState:
+    def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None,
+             word: np.ndarray | None = None) -> AttentionState:
+        """``word``: the linguistic cue V^T_word of eq. 4 (the words the child hears; None: none)."""
         self._check(frame)
         self.t_prev = frame.t
-        att = self.attention.step(frame, top_down)
+        att = self.attention.step(frame, top_down, word=word)
         rec = self.recognition.step(frame)
         ca = self.assemblies
         drive = rec.w_OR * rec.V_F  # (n, 5) d_k of eq. 15

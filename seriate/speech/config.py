@@ -21,6 +21,11 @@ class SpeechConfig:
         3.0, lo=0.0, hi=60.0, unit="s",
         doc="an utterance that would start (after the one being said) later than this after its event is not said",
     )
+    pause: bool = param(
+        True,
+        doc="the caretaker waits for its look sentence: when its gaze turns to a cup it keeps its arms still "
+            "(gaze on the cup) until it has said \"look at the <cup>\", then moves and says the put sentence",
+    )
     noise: float = param(
         0.0, lo=0.0, hi=1.0,
         doc="per utterance, the probability of a shifted onset and of an extra sentence about nothing in view",

@@ -4,7 +4,7 @@ structures): every sentence is a tuple of word forms (the word learner's utteran
 - look:        "look at the small red cup"
 - put:         "put the red cup in the blue cup"                     (a pairing: verb, object, place)
 - conjunction: "put the red cup and the green cup in the blue cup"   (several cups into one: a pot)
-- relative:    "put the cup with the red cup in it in the big cup"   (a unit moves: a subassembly)
+- relative:    "put the yellow cup with the red cup in it in the big cup"   (a unit moves: a subassembly)
 
 Colour words are the cups' own (``seriate.robots.cups.CUP_COLOURS``). Size words are relative to
 the cups on the table: in a look sentence "small" (below the median size of the table's cups) or
@@ -62,11 +62,13 @@ def look_sentence(cup: CupView, table: list[CupView]) -> tuple[str, ...]:
 
 
 def unit_words(unit: list[CupView], table: list[CupView], by: str, other: CupView | None) -> tuple[str, ...]:
-    """The moved unit: a single cup, or "the cup with <the cup inside> in it" (a relative clause,
-    embedded once per level of the unit: unit[0] outermost, unit[1] directly inside it, ...)."""
+    """The moved unit: a single cup, or "the yellow cup with <the cup inside> in it" (a relative
+    clause, embedded once per level of the unit: unit[0] outermost, unit[1] directly inside it,
+    ...). The head of the clause is named by its colour: the outer cup is the one in view, the
+    one the child attends as the unit moves (the cups inside it are hidden)."""
     if len(unit) == 1:
         return cup_words(unit[0], table, by, other)
-    return ("the", NOUN, "with", *unit_words(unit[1:], table, COLOUR, None), "in", "it")
+    return ("the", unit[0].colour, NOUN, "with", *unit_words(unit[1:], table, COLOUR, None), "in", "it")
 
 
 def put_sentence(units: list[list[CupView]], recipient: CupView, table: list[CupView],

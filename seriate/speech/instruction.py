@@ -111,12 +111,16 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
     """Run the child's attention over ``frames`` (a static table) hearing ``words`` from ``onset``.
 
     ``learner`` (a ``words.WordLearner``) only listens: its word units follow eq. 14's form, its
-    associations do not change."""
+    associations do not change. Each word's pull is its response times its selectivity
+    (:func:`seriate.words.child.word_weights`)."""
     from ..model.attention import Attention, word_cue
     from ..words.config import memory_tau
     from ..words.perception import saliency_weights, word_units_of
 
+    from ..words.child import heard_response, word_weights
+
     heard = [(onset + k * words_cfg.word_duration, w) for k, w in enumerate(words) if w in learner.words]
+    weight = word_weights(learner)  # the learner only listens: its weights stay as they are
     end = onset + len(words) * words_cfg.word_duration
     window = (onset, end + after)
     att = columns = None
@@ -138,7 +142,7 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
                      np.zeros((1, n)), np.zeros((1, n, 3, 3)), columns, learn=False)
         cue = None
         if learner.V.size and learner.V.max() > 0:
-            R = learner.response(word_units_of(frame.units)[None], columns)[0]
+            R = heard_response(learner, word_units_of(frame.units), columns, weight)
             R = np.where(np.asarray(frame.visible, bool), R, np.nan)
             cue = word_cue(R, known_scale)
         s = att.step(frame, word=cue)

@@ -65,17 +65,35 @@ class Narrator:
         self._free_at = -np.inf  # [s] when the current utterance ends
         self._move = -1
         self._said_in: set[int] = set()  # moves already said within an earlier conjunction
+        self._pending: tuple[str, ...] | None = None  # speech.pause: the put sentence of the move to come
 
     # --- the hook --------------------------------------------------------------------------
-    def on_event(self, kind: str, scene, **data) -> None:
+    def on_event(self, kind: str, scene, **data) -> float:
+        """Returns how long [s] the caretaker keeps its arms still before it goes on (0: at once):
+        with ``speech.pause``, until it has said the look sentence of its gaze."""
         t = float(scene.time)
         if kind == "gaze":  # at a move's start (after its move event) or at rest (rest=True)
             move = -1 if data.get("rest", False) else self._move
-            self._say(look_sentence(self.by_name[data["cup"]], self.table), "look", t, move)
-        elif kind == "move":
+            look = look_sentence(self.by_name[data["cup"]], self.table)
+            if not self.cfg.pause:
+                self._say(look, "look", t, move)
+                return 0.0
+            # it names the cup it looks at and waits till it has (after what it is saying now)
+            self._say(look, "look", t, move, wait=True)
+            resume = max(t, self._free_at)
+            if self._pending is not None:  # then the move starts, and with it its put sentence
+                self._say(self._pending, "put", resume, move)
+                self._pending = None
+            return resume - t
+        if kind == "move":
             self._move += 1
             if self._move not in self._said_in:
-                self._say(self._put(scene, self._move), "put", t, self._move)
+                put = self._put(scene, self._move)
+                if self.cfg.pause:
+                    self._pending = put  # said when the move starts, after the look sentence
+                else:
+                    self._say(put, "put", t, self._move)
+        return 0.0
 
     # --- sentences -------------------------------------------------------------------------
     def _put(self, scene, i: int) -> tuple[str, ...]:
@@ -98,13 +116,15 @@ class Narrator:
         by = SIZE if single and self.rng.random() < 0.5 else COLOUR
         return put_sentence(units, self.by_name[moves[i].recipient], self.table, by)
 
-    def _say(self, words: tuple[str, ...], about: str, t_event: float, move: int) -> None:
+    def _say(self, words: tuple[str, ...], about: str, t_event: float, move: int, wait: bool = False) -> None:
+        """``wait``: the caretaker waits for this utterance (the demonstration pauses), so it is
+        said however long the one before it lasts."""
         p = self.cfg.noise
         onset = t_event
         if p > 0 and self.rng.random() < p:
             onset = max(0.0, t_event + self.rng.uniform(-self.cfg.shift, self.cfg.shift))
         onset = max(onset, self._free_at) if onset >= t_event else onset
-        if onset - t_event > self.cfg.max_wait + 1e-9:  # still speaking: the moment has passed
+        if not wait and onset - t_event > self.cfg.max_wait + 1e-9:  # still speaking: the moment has passed
             self.unsaid.append((t_event, about, words))
             return
         self._emit(Spoken(Utterance(onset, words), about, move, t_event))

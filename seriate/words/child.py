@@ -43,6 +43,25 @@ def load_utterances(path: str | Path) -> list[Utterance]:
     return sorted(out, key=lambda u: u.t)
 
 
+def word_weights(learner: WordLearner) -> np.ndarray:
+    """(W,) how much each word steers the attention: its selectivity, max over colour, size and
+    shape of c_wf (``WordLearner.selectivity``: how far what the child attends while the word is
+    active differs from what it attends at all). Learned, as the associations are: a word heard
+    with everything ("the", "cup") changes nothing of what is attended (c ~ 0.02) and pulls
+    nothing; a word heard with one kind of object pulls towards it (learned attention to the
+    predictive cues, Mackintosh 1975; Kruschke 2001)."""
+    if not learner.words:
+        return np.zeros(0)
+    return learner.selectivity()[0].max(axis=1)
+
+
+def heard_response(learner: WordLearner, V_E: np.ndarray, columns: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """(n,) R_l = sum_w V_w c_w (A_wl + feature match): the active words' response on the objects
+    with external units V_E (n, 3, 3), each word weighted by ``weight`` (:func:`word_weights`)."""
+    ref = learner.referents(V_E[None], columns)[0]  # (W, n)
+    return (learner.V[0] * weight) @ ref
+
+
 def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner | None = None,
                      model_cfg: ModelConfig | None = None, words_cfg: WordsConfig | None = None,
                      trace: list | None = None) -> WordLearner:
@@ -61,6 +80,11 @@ def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner |
             if learner is None:
                 learner = WordLearner(words_cfg, tuple(frame.object_ids))
             columns = learner.add_objects(frame.object_ids)
+            # a new episode, on a clock of its own: the word units at rest, nothing being heard (as
+            # in a child loaded from its file; an earlier episode's heard_until would be on its clock)
+            learner.V[:] = 0.0
+            learner.heard_until[:] = -np.inf
+            learner._hearing_until = -np.inf
             learner.add_words([w for _t, w in heard])
         t = float(frame.t)
         dt = t - t_prev if t_prev is not None else 0.0
@@ -76,3 +100,50 @@ def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner |
     if learner is None:
         learner = WordLearner(words_cfg, ())
     return learner
+
+
+def watch_with_words(frames, utterances: list[Utterance], learner: WordLearner, model_cfg: ModelConfig | None = None,
+                     known_scale: float = 0.02):
+    """The child watches ``frames`` (a demonstration) hearing ``utterances`` with the words it
+    knows steering its attention: each tick the active word units' response on the objects in
+    view gives the cue V^T_word of eq. 4 (``model.attention.word_cue``, as ``seriate instruct``
+    makes it), and the model's observer (eqs. 3-16) learns the demonstration's structure as
+    always. ``learner`` only listens here (its associations do not change). Returns the
+    ``LearnedStructure`` (its ``demonstrated_steps()`` is the order read back)."""
+    from ..model.attention import word_cue
+    from ..model.observer import Observer
+    from .perception import word_units_of
+
+    model_cfg = model_cfg or ModelConfig()
+    T = memory_seconds(model_cfg, learner.cfg)
+    heard = sorted((u.t + k * learner.cfg.word_duration, w) for u in utterances for k, w in enumerate(u.words)
+                   if w in learner.words)
+    obs = columns = None
+    weight = word_weights(learner)
+    nxt, t_prev = 0, None
+    for frame in frames:
+        if obs is None:
+            obs = Observer(model_cfg, tuple(frame.object_ids), tuple(frame.kinds), record=False)
+            columns = learner.add_objects(frame.object_ids)
+            learner.V[:] = 0.0
+            learner.heard_until[:] = -np.inf
+            learner._hearing_until = -np.inf
+        t = float(frame.t)
+        dt = t - t_prev if t_prev is not None else 0.0
+        t_prev = t
+        while nxt < len(heard) and heard[nxt][0] <= t + 1e-9:
+            learner.hear(np.array([learner.words.index(heard[nxt][1])]), heard[nxt][0])
+            nxt += 1
+        n = len(frame.object_ids)
+        learner.step(t, dt, float(np.exp(-dt / T)) if T > 0 else 0.0, np.zeros((1, n)), np.zeros((1, n)),
+                     np.zeros((1, n, 3, 3)), columns, learn=False)
+        cue = None
+        if learner.V.size and learner.V.max() > 0:
+            R = heard_response(learner, word_units_of(frame.units), columns, weight)
+            cue = word_cue(np.where(np.asarray(frame.visible, bool), R, np.nan), known_scale)
+        obs.step(frame, word=cue)
+    if obs is None:
+        from ..model.errors import StreamError
+
+        raise StreamError("the child saw no frame: nothing was learned")
+    return obs.structure()

@@ -176,7 +176,8 @@ def run_demonstration(scene, plan: DemoPlan, solver: str | None = None, demo: De
     solver: "dls" or "qp" (default: ``control.solver``). ``on_event(kind, scene, **data)``: told
     when the caretaker turns its gaze to a cup (``"gaze"``, ``cup``; ``rest=True`` at the end) and
     when a move starts (``"move"``, ``move``); it must only read the scene (the narrator of
-    ``seriate.speech``)."""
+    ``seriate.speech``). What it returns for a gaze, if anything, is a pause [s]: the caretaker
+    keeps its arms still (gaze on the cup) that long before it goes on."""
     demo = demo if demo is not None else DemoConfig()
     control = control if control is not None else ControlConfig()
     solver = solver if solver is not None else control.solver
@@ -229,7 +230,7 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None,
     _gaze(servo, log, _cup_centre(scene, move.target))
     if on_event is not None:
         on_event("move", scene, move=move)
-        on_event("gaze", scene, cup=move.target)
+        _pause(servo, on_event("gaze", scene, cup=move.target))
 
     def run(res: prim.PrimitiveResult) -> bool:
         done.append(str(res))
@@ -278,13 +279,20 @@ def _execute(scene, servo, move: Move, demo: DemoConfig, log: DemoLog | None,
     return MoveResult(move, ok, done, carried, *xyz)
 
 
+def _pause(servo, seconds) -> None:
+    """The caretaker waits ``seconds`` (what ``on_event`` returned: the narrator saying what it
+    looks at), arms still, gaze where it was turned."""
+    if seconds:
+        servo.hold(float(seconds))
+
+
 def _rest(scene, servo, demo: DemoConfig, plan: DemoPlan, log: DemoLog | None,
           on_event: Callable | None = None) -> None:
     """Back to the rest posture, looking at the structure built."""
     last = plan.moves[-1].recipient if plan.moves else scene.cups[-1].name
     _gaze(servo, log, _cup_centre(scene, last))
     if on_event is not None:
-        on_event("gaze", scene, cup=last, rest=True)
+        _pause(servo, on_event("gaze", scene, cup=last, rest=True))
     for side in ("left", "right"):
         _to_rest(scene, servo, side, demo)
 

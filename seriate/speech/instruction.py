@@ -117,7 +117,7 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
     from ..words.config import memory_tau
     from ..words.perception import saliency_weights, word_units_of
 
-    from ..words.child import heard_response, word_weights
+    from ..words.child import WordClock, heard_response, listen_step, word_weights
 
     heard = [(onset + k * words_cfg.word_duration, w) for k, w in enumerate(words) if w in learner.words]
     weight = word_weights(learner)  # the learner only listens: its weights stay as they are
@@ -125,21 +125,15 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
     window = (onset, end + after)
     att = columns = None
     trace = {k: [] for k in ("t", "V_SA_O", "V_I", "V_T", "V_T_word")}
-    nxt, t_prev = 0, None
+    clock = WordClock(learner, heard)
     for frame in frames:
         if att is None:
             att = Attention(model_cfg.attention, saliency_weights(model_cfg), len(frame.object_ids))
             columns = learner.add_objects(frame.object_ids)
         t = float(frame.t)
-        dt = t - t_prev if t_prev is not None else 0.0
-        t_prev = t
-        while nxt < len(heard) and heard[nxt][0] <= t + 1e-9:
-            learner.hear(np.array([learner.words.index(heard[nxt][1])]), heard[nxt][0])
-            nxt += 1
+        dt = clock.tick(t)
         n = len(frame.object_ids)
-        # the word units (eq. 14's form) only: nothing is learned while it listens
-        learner.step(t, dt, memory_tau(model_cfg, words_cfg, dt) if dt > 0 else 1.0, np.zeros((1, n)),
-                     np.zeros((1, n)), np.zeros((1, n, 3, 3)), columns, learn=False)
+        listen_step(learner, t, dt, memory_tau(model_cfg, words_cfg, dt) if dt > 0 else 1.0, n, columns)
         cue = None
         if learner.V.size and learner.V.max() > 0:
             R = heard_response(learner, word_units_of(frame.units), columns, weight)

@@ -62,6 +62,38 @@ def heard_response(learner: WordLearner, V_E: np.ndarray, columns: np.ndarray, w
     return (learner.V[0] * weight) @ ref
 
 
+def start_episode(learner: WordLearner) -> None:
+    """A new episode, on a clock of its own: the word units at rest, nothing being heard (as in a
+    child loaded from its file; an earlier episode's ``heard_until`` would be on its clock)."""
+    learner.V[:] = 0.0
+    learner.heard_until[:] = -np.inf
+    learner._hearing_until = -np.inf
+
+
+class WordClock:
+    """The words of an utterance list heard as the frames' time reaches their onsets.
+
+    ``heard``: sorted (onset [s], word form) of words the learner has units for. :meth:`tick`
+    hears the words due at frame time ``t`` and returns the frame's dt [s] (0 at the first)."""
+
+    def __init__(self, learner: WordLearner, heard: list[tuple[float, str]]):
+        self.learner, self.heard, self.nxt, self.t_prev = learner, heard, 0, None
+
+    def tick(self, t: float) -> float:
+        dt = t - self.t_prev if self.t_prev is not None else 0.0
+        self.t_prev = t
+        heard, learner = self.heard, self.learner
+        while self.nxt < len(heard) and heard[self.nxt][0] <= t + 1e-9:
+            learner.hear(np.array([learner.words.index(heard[self.nxt][1])]), heard[self.nxt][0])
+            self.nxt += 1
+        return dt
+
+
+def listen_step(learner: WordLearner, t: float, dt: float, tau: float, n: int, columns) -> None:
+    """The word units only (eq. 14's form) at ``t``: nothing is learned while the child listens."""
+    learner.step(t, dt, tau, np.zeros((1, n)), np.zeros((1, n)), np.zeros((1, n, 3, 3)), columns, learn=False)
+
+
 def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner | None = None,
                      model_cfg: ModelConfig | None = None, words_cfg: WordsConfig | None = None,
                      trace: list | None = None) -> WordLearner:
@@ -73,25 +105,18 @@ def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner |
     perception = None
     T = memory_seconds(model_cfg, words_cfg)  # [s] the word units' memory
     heard = sorted((u.t + k * words_cfg.word_duration, w) for u in utterances for k, w in enumerate(u.words))
-    nxt, t_prev = 0, None
+    clock = None
     for frame in frames:
         if perception is None:
             perception = ChildPerception(model_cfg, tuple(frame.kinds))
             if learner is None:
                 learner = WordLearner(words_cfg, tuple(frame.object_ids))
             columns = learner.add_objects(frame.object_ids)
-            # a new episode, on a clock of its own: the word units at rest, nothing being heard (as
-            # in a child loaded from its file; an earlier episode's heard_until would be on its clock)
-            learner.V[:] = 0.0
-            learner.heard_until[:] = -np.inf
-            learner._hearing_until = -np.inf
+            start_episode(learner)
             learner.add_words([w for _t, w in heard])
+            clock = WordClock(learner, heard)
         t = float(frame.t)
-        dt = t - t_prev if t_prev is not None else 0.0
-        t_prev = t
-        while nxt < len(heard) and heard[nxt][0] <= t + 1e-9:
-            learner.hear(np.array([learner.words.index(heard[nxt][1])]), heard[nxt][0])
-            nxt += 1
+        dt = clock.tick(t)
         V_SA_O, V_OR, V_E = perception.step(frame)
         learner.step(t, dt, float(np.exp(-dt / T)) if T > 0 else 0.0, V_SA_O, V_OR, V_E, columns)
         if trace is not None:
@@ -120,23 +145,15 @@ def watch_with_words(frames, utterances: list[Utterance], learner: WordLearner, 
                    if w in learner.words)
     obs = columns = None
     weight = word_weights(learner)
-    nxt, t_prev = 0, None
+    clock = WordClock(learner, heard)
     for frame in frames:
         if obs is None:
             obs = Observer(model_cfg, tuple(frame.object_ids), tuple(frame.kinds), record=False)
             columns = learner.add_objects(frame.object_ids)
-            learner.V[:] = 0.0
-            learner.heard_until[:] = -np.inf
-            learner._hearing_until = -np.inf
+            start_episode(learner)
         t = float(frame.t)
-        dt = t - t_prev if t_prev is not None else 0.0
-        t_prev = t
-        while nxt < len(heard) and heard[nxt][0] <= t + 1e-9:
-            learner.hear(np.array([learner.words.index(heard[nxt][1])]), heard[nxt][0])
-            nxt += 1
-        n = len(frame.object_ids)
-        learner.step(t, dt, float(np.exp(-dt / T)) if T > 0 else 0.0, np.zeros((1, n)), np.zeros((1, n)),
-                     np.zeros((1, n, 3, 3)), columns, learn=False)
+        dt = clock.tick(t)
+        listen_step(learner, t, dt, float(np.exp(-dt / T)) if T > 0 else 0.0, len(frame.object_ids), columns)
         cue = None
         if learner.V.size and learner.V.max() > 0:
             R = heard_response(learner, word_units_of(frame.units), columns, weight)

@@ -113,7 +113,7 @@ class Attention:
         # joint attention scales the weight of gaze following (a developmental parameter)
         a = self.cfg.joint_attention * self.w.w_T * V_T + V_C @ np.array([self.w.w_colour, self.w.w_motion])
         if V_T_word is not None:  # the linguistic cue (issue 16); absent, eq. 4 is as before
-            a = a + getattr(self.w, "w_word", 0.0) * V_T_word
+            a = a + self.w.w_word * V_T_word
         return a
 
     def step(self, frame: FeatureFrame, top_down: np.ndarray | None = None,

@@ -62,14 +62,6 @@ def heard_response(learner: WordLearner, V_E: np.ndarray, columns: np.ndarray, w
     return (learner.V[0] * weight) @ ref
 
 
-def start_episode(learner: WordLearner) -> None:
-    """A new episode, on a clock of its own: the word units at rest, nothing being heard (as in a
-    child loaded from its file; an earlier episode's ``heard_until`` would be on its clock)."""
-    learner.V[:] = 0.0
-    learner.heard_until[:] = -np.inf
-    learner._hearing_until = -np.inf
-
-
 class WordClock:
     """The words of an utterance list heard as the frames' time reaches their onsets.
 
@@ -112,7 +104,7 @@ def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner |
             if learner is None:
                 learner = WordLearner(words_cfg, tuple(frame.object_ids))
             columns = learner.add_objects(frame.object_ids)
-            start_episode(learner)
+            learner.start_episode()
             learner.add_words([w for _t, w in heard])
             clock = WordClock(learner, heard)
         t = float(frame.t)
@@ -150,7 +142,7 @@ def watch_with_words(frames, utterances: list[Utterance], learner: WordLearner, 
         if obs is None:
             obs = Observer(model_cfg, tuple(frame.object_ids), tuple(frame.kinds), record=False)
             columns = learner.add_objects(frame.object_ids)
-            start_episode(learner)
+            learner.start_episode()
         t = float(frame.t)
         dt = clock.tick(t)
         listen_step(learner, t, dt, float(np.exp(-dt / T)) if T > 0 else 0.0, len(frame.object_ids), columns)

@@ -133,6 +133,13 @@ class WordLearner:
         self._dt_one, self._n_one = [0.0] * n, [0] * n
 
     # --- hearing and learning ---------------------------------------------------------------
+    def start_episode(self) -> None:
+        """A new episode, on a clock of its own: the word units at rest, nothing being heard (as
+        in a child loaded from its file; an earlier episode's ``heard_until`` is on its clock)."""
+        self.V[:] = 0.0
+        self.heard_until[:] = -np.inf
+        self._hearing_until = -np.inf
+
     def hear(self, word_index: np.ndarray, t: float) -> None:
         """Child s hears word ``word_index[s]`` from ``t`` [s] (-1: child s hears nothing)."""
         word_index = np.broadcast_to(np.asarray(word_index, int), (self.S,))

@@ -44,8 +44,6 @@ def sentence_words(sentence: str) -> tuple[str, ...]:
 
 def check_sentence(words: tuple[str, ...], known: list[str], table: list[CupView]) -> list[str]:
     """The words the child knows; raises :class:`InstructionError` for bad input."""
-    from ..robots.cups import CUP_COLOURS
-
     if not words:
         raise InstructionError("the sentence is empty: say what to look at, e.g. \"look at the small red cup\"")
     heard = [w for w in words if w in known]
@@ -53,6 +51,15 @@ def check_sentence(words: tuple[str, ...], known: list[str], table: list[CupView
         raise InstructionError(f"the child knows none of the words of \"{' '.join(words)}\" "
                                f"(it knows {len(known)} word forms: {', '.join(sorted(known)[:12])}"
                                f"{', ...' if len(known) > 12 else ''})")
+    check_phrase(words, table)
+    return heard
+
+
+def check_phrase(words: tuple[str, ...], table: list[CupView]) -> None:
+    """Raises :class:`InstructionError` when the colour or size-colour pair a phrase names fits no
+    cup on the table (read from the table by the grammar, never given to the child)."""
+    from ..robots.cups import CUP_COLOURS
+
     colours = {name for name, _ in CUP_COLOURS}
     named_colours = [w for w in words if w in colours]
     on_table = {c.colour: c for c in table}
@@ -69,7 +76,6 @@ def check_sentence(words: tuple[str, ...], known: list[str], table: list[CupView
             raise InstructionError(f"there is no {what} cup on the table"
                                    + (f" (the {named_colours[0]} cup is {size_word(on_table[named_colours[0]], table) or 'neither small nor big'})"
                                       if named_colours else ""))
-    return heard
 
 
 def named_cup(words: tuple[str, ...], table: list[CupView]) -> str | None:
@@ -196,6 +202,46 @@ def static_frames(cfg, seed: int, seconds: float):
             f = source.poll(scene.time)
             if f is not None:
                 frames.append(f)
+    finally:
+        scene.close()
+    return frames, table
+
+
+def reach_frames(cfg, seed: int, seconds: float):
+    """(frames, table) of a new layout from ``seed`` in the child's reach, as ``episode.imitate``
+    builds it (``imitation.layout.child_layout`` without a demonstration: a random array in the
+    child's area): the child turns its eyes to its cups and raises its hands to the ready pose as
+    it does before imitating, then sits still for ``seconds``; the frames are those of its
+    source (``cfg.camera.source``) while it sits still. No cup is touched."""
+    import dataclasses
+
+    from ..episode import SETTLE_TIME, sections
+    from ..imitation.act import Executor
+    from ..imitation.layout import child_layout
+    from ..vision import source_from_scene
+    from ..world.scene import build_scene
+
+    _rcfg, icfg = sections(cfg)
+    world = dataclasses.replace(cfg.world, seed=seed, motor_gain=icfg.motor_gain)
+    xy = child_layout(world, icfg, None, True, seed)
+    scene = build_scene(world, cup_positions=xy)
+    frames, keep = [], [False]
+    try:
+        source = source_from_scene(scene, cfg.camera, scene.dt)
+        table = table_views(scene)
+
+        def on_step(sc) -> None:
+            f = source.poll(sc.time)
+            if f is not None and keep[0]:
+                frames.append(f)
+
+        executor = Executor(scene, icfg, cfg.control, [on_step])
+        area = xy.mean(axis=0)
+        executor.look_at(np.array([area[0], area[1], scene.table_top_z]))
+        executor.ready()
+        executor.servo.hold(SETTLE_TIME)
+        keep[0] = True
+        executor.servo.hold(seconds)
     finally:
         scene.close()
     return frames, table

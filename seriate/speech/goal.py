@@ -1,0 +1,155 @@
+"""The child forms a goal from the words it knows (issue 16: words steer imitation).
+
+``seriate instruct --child FILE "put the small red cup in the big blue cup"``: no demonstration.
+The sentence's frame ("put <phrase> in <phrase>", the caretaker's pairing sentence of
+:mod:`seriate.speech.grammar`, its structure words the describer's ``FRAME_WORDS``) gives two
+roles, the moved cup and the recipient; which cup fills each role comes only from the child's
+word learner. Each phrase's words, their units at 1, respond on every cup the child sees
+(``WordLearner.referents``: the OR association plus the feature match on the cup's colour, size
+and shape units, each word weighted by its learned selectivity, :func:`seriate.words.child.word_weights`:
+the response ``R_l = sum_w c_w (A_wl + feature match)`` that gives the cue V^T_word of eq. 4 in
+``seriate instruct "look at ..."``). The phrase binds the cup it responds on most, when that
+exceeds its response on every other cup by at least ``speech.known`` (the margin with which the
+child names a cup, docs/speech.md); else the child cannot tell which cup is meant.
+
+The two bound cups become one target state, the moved cup inside the recipient: a
+``retrieval.Goal`` whose unit and recipient are the child's own object units of those cups (as
+after a demonstration, the cups are found again in the world by their colour, size and shape:
+``imitation.perception``), given to multiple constraint satisfaction (``retrieval.Retrieval``,
+model "mcs") as its stored target states are. Its chain (shape the hand, grasp, carry, nest)
+is the act's; no demonstration learned its precedence weights, so every link is the strongest
+(1: the order of the chain alone, "precedence is encoded in the relative order", 5.4).
+
+Nothing here names a cup from a word: a child that never bound "red" to red cups cannot find
+"the red cup" (its other words, "the", "cup", set no cup apart).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .describer import FRAME_WORDS
+from .grammar import CupView
+from .instruction import InstructionError, check_phrase, named_cup
+
+PUT, IN = "put", "in"
+LINKS = (1.0, 1.0, 1.0, 1.0)  # visible->shape, shape->grasp, grasp->carry, carry->nest (normalised)
+
+
+def is_put(words: tuple[str, ...]) -> bool:
+    """Is the sentence an instruction to put one cup in another ("put ...")?"""
+    return bool(words) and words[0] == PUT
+
+
+def put_phrases(words: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(moved phrase, recipient phrase) of "put <phrase> in <phrase>"; InstructionError for any
+    other put sentence (the conjunction and the relative clause are not followed yet)."""
+    body = words[1:]
+    if IN not in body:
+        raise InstructionError(f"\"{' '.join(words)}\": say where to put it (put the <cup> in the <cup>)")
+    other = [w for w in body if w in FRAME_WORDS and w != IN]
+    if body.count(IN) > 1 or other:
+        raise InstructionError(f"\"{' '.join(words)}\": only \"put the <cup> in the <cup>\" is followed "
+                               f"(not {', '.join(repr(w) for w in (other or [IN]))} in it)")
+    k = body.index(IN)
+    moved, into = body[:k], body[k + 1:]
+    if not moved or not into:
+        raise InstructionError(f"\"{' '.join(words)}\": name both cups (put the <cup> in the <cup>)")
+    return moved, into
+
+
+def check_put(words: tuple[str, ...], known: list[str], table: list[CupView]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The two phrases of a put sentence, checked before anything runs (InstructionError): no
+    word the child knows; "put" or "in" never heard (it cannot know the sentence's form); a
+    cup no cup on the table fits; both phrases naming the same cup."""
+    moved, into = put_phrases(words)
+    if not any(w in known for w in words):
+        raise InstructionError(f"the child knows none of the words of \"{' '.join(words)}\" "
+                               f"(it knows {len(known)} word forms: {', '.join(sorted(known)[:12])}"
+                               f"{', ...' if len(known) > 12 else ''})")
+    for w in (PUT, IN):
+        if w not in known:
+            raise InstructionError(f"the child has never heard \"{w}\": it cannot follow \"put the <cup> in the <cup>\"")
+    for phrase in (moved, into):
+        check_phrase(phrase, table)
+    a, b = named_cup(moved, table), named_cup(into, table)
+    if a is not None and a == b:
+        raise InstructionError(f"\"{' '.join(moved)}\" and \"{' '.join(into)}\" are the same cup: "
+                               f"a cup cannot go in itself")
+    return moved, into
+
+
+@dataclass(frozen=True)
+class Binding:
+    """Which cup a phrase's words bind, and how strongly each word does."""
+
+    phrase: tuple[str, ...]
+    cup: str  # the child's object unit the phrase responds on most
+    response: dict[str, float]  # R on each cup in view (weighted, summed over the phrase's words)
+    margin: float  # R(cup) - R(next cup)
+    runner_up: str | None
+    words: dict[str, dict[str, float]]  # per known word: weight c_w, weighted response on ``cup``, margin over the next cup
+
+    def to_dict(self) -> dict:
+        return {"phrase": list(self.phrase), "cup": self.cup, "margin": round(self.margin, 5),
+                "runner_up": self.runner_up, "response": {c: round(v, 5) for c, v in self.response.items()},
+                "words": self.words}
+
+    def text(self) -> str:
+        """'cup0 <- "small" 0.012 (+0.004), "red" 0.051 (+0.040); margin 0.047 over cup1'."""
+        ws = ", ".join(f'"{w}" {d["response"]:.3f} ({d["margin"]:+.3f})' for w, d in self.words.items())
+        return f"{self.cup} <- {ws or 'no known word'}; margin {self.margin:.3f} over {self.runner_up}"
+
+
+def bind_phrase(learner, phrase: tuple[str, ...], cups: list[str], V_E: np.ndarray, weight: np.ndarray,
+                known: float) -> Binding:
+    """The cup of ``cups`` (the child's object ids, external units V_E (n, 3, 3) as it saw them)
+    that the words of ``phrase`` respond on most (InstructionError when none stands out by
+    ``known``)."""
+    said = " ".join(phrase)
+    idx = [learner.words.index(w) for w in dict.fromkeys(phrase) if w in learner.words]
+    if not idx:
+        raise InstructionError(f"the child knows none of the words of \"{said}\"")
+    columns = learner.add_objects(cups)
+    ref = learner.referents(np.asarray(V_E, float)[None], columns)[0]  # (W, n): A_wl + feature match
+    part = weight[idx, None] * ref[idx]  # (k, n) each word's pull, c_w (A_wl + match)
+    R = part.sum(axis=0)
+    order = np.argsort(-R, kind="stable")
+    best = int(order[0])
+    second = int(order[1]) if len(order) > 1 else None
+    margin = float(R[best] - R[second]) if second is not None else float(R[best])
+    per_word = {}
+    for k, w in zip(idx, part):
+        others = np.delete(w, best)
+        per_word[learner.words[k]] = {"weight": round(float(weight[k]), 4), "response": round(float(w[best]), 5),
+                                      "margin": round(float(w[best] - (others.max() if others.size else 0.0)), 5)}
+    binding = Binding(phrase, cups[best], {c: float(r) for c, r in zip(cups, R)}, margin,
+                      cups[second] if second is not None else None, per_word)
+    if margin < known:
+        raise InstructionError(f"the child cannot tell which cup \"{said}\" is: its words respond "
+                               f"{R[best]:.3f} on {cups[best]} and {R[second]:.3f} on {cups[second]} "
+                               f"(less than speech.known = {known} apart)")
+    return binding
+
+
+def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list[str], V_E: np.ndarray,
+              known: float, t: float = 0.0):
+    """(Goal, moved Binding, recipient Binding): the target state "moved cup inside recipient"
+    the child forms from the words it knows (InstructionError: a phrase it cannot bind, or both
+    binding the same cup)."""
+    from ..model.retrieval import Goal
+    from ..words.child import word_weights
+
+    weight = word_weights(learner)
+    a = bind_phrase(learner, moved, cups, V_E, weight, known)
+    b = bind_phrase(learner, into, cups, V_E, weight, known)
+    if a.cup == b.cup:
+        raise InstructionError(f"\"{' '.join(moved)}\" and \"{' '.join(into)}\" bind the same cup for the child "
+                               f"({a.cup}): a cup cannot go in itself")
+    goal = Goal(0, ((), (), (), ()), LINKS, (a.cup,), (b.cup,), 1.0, float(t))
+    return goal, a, b
+
+
+__all__ = ["Binding", "bind_phrase", "check_put", "form_goal", "is_put", "put_phrases"]

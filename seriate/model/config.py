@@ -2,9 +2,13 @@
 
 The units update on the model's own clock (``seriate.model.units.Clock``), not per camera frame:
 ``tau`` values are the decay rates tau_ii of the paper per model tick of ``tick`` seconds
-(``attention.tick``, ``assemblies.tick``: 1/30 s), in [0, 1): a time constant of
--tick / ln(tau) seconds (0.99 per 1/30 s: 3.3 s), whatever the camera's frame rate. Learning rates
-are per model tick too. Thresholds are in [0, 1], learning rates eta > 0.
+(``attention.tick``, ``recognition.tick``, ``assemblies.tick``: 1/30 s), in [0, 1): a time constant
+of -tick / ln(tau) seconds (0.99 per 1/30 s: 3.3 s), whatever the camera's frame rate. Learning
+rates are per model tick too (eta_OR of eq. 12 per ``recognition.tick``: a time constant of
+-tick / ln(1 - eta_OR), 0.15 s), and so is every variation the layers read: events are integrals of
+V^F checked once per ``recognition.tick`` (theta_F is a change of V^F, not a rate), and eq. 13's
+|dV^F| is the variation over one ``assemblies.tick``, not over one camera frame. Thresholds are in
+[0, 1], learning rates eta > 0.
 """
 
 from __future__ import annotations
@@ -85,9 +89,19 @@ class RecognitionConfig:
 
     theta_F: float = param(
         0.03, lo=0.0, lo_open=True, hi=1.0,
-        doc="Theta^F: integrated variation of a feature unit that makes an event (5.3.1)",
+        doc="Theta^F: integrated variation of a feature unit (a change of V^F since its last event, not "
+            "a rate) that makes an event (5.3.1); checked once per model tick (recognition.tick)",
     )
-    eta_OR: float = param(0.2, lo=0.0, lo_open=True, hi=1.0, doc="learning rate of the OR weights, eq. 12")
+    eta_OR: float = param(
+        0.2, lo=0.0, lo_open=True, hi=1.0, unit="per tick",
+        doc="learning rate of the OR weights per model tick (recognition.tick; time constant "
+            "-tick / ln(1 - eta_OR): 0.15 s), eq. 12",
+    )
+    tick: float = param(
+        1 / 30, lo=0.001, hi=1.0, unit="s",
+        doc="the OR layer's update step: eq. 12 learning and the event check of 5.3.1 run on this clock, "
+            "not per camera frame",
+    )
     colocation_radius: float = param(
         0.09, lo=0.0, lo_open=True, hi=1.0, unit="m",
         doc="objects closer than this are co-located and form one OR subnetwork (a hand and its cup)",

@@ -9,6 +9,13 @@ motion} (location is not an OR feature; it decides which objects are co-located)
   event, int dV^F = V^F(t) - V^F(t_event); an event fires when |int dV^F| >= Theta^F;
 - object-recognition units (eq. 11) V^OR = F(sum_j w^OR_j V^F_j) with the anti-Hebbian rule of
   eq. 12, dw^OR = eta_OR (V^F - w^OR);
+- the clock: eq. 12 and the event check run once per model tick of ``tick`` seconds
+  (``units.Clock``), not per camera frame, so one configuration is one child at 15, 30 or 60
+  frames/s: a frame that covers two ticks (15 Hz) learns twice, towards V^F interpolated between
+  the last tick's and this frame's; at 60 Hz every other frame ticks (the integrals of the frames
+  between are checked at the next tick, as a 30 Hz camera would have seen them). Presence,
+  co-location and the structural events (contact, separation, nesting) are read on every frame:
+  their times are in seconds already;
 - presence: an object unseen for less than ``vanish_time`` is still there with its last seen
   features and position (an arm passing in front of a cup does not take it away);
 - subnetworks: a hand and the cup nearest to it within ``colocation_radius`` (the cup it holds,
@@ -40,7 +47,7 @@ import numpy as np
 
 from ..configbase import validate
 from .config import RecognitionConfig
-from .units import COLOUR, MOTION, ROTATION, SHAPE, SIZE, F
+from .units import COLOUR, MOTION, ROTATION, SHAPE, SIZE, Clock, F
 
 if TYPE_CHECKING:
     from ..vision.frame import FeatureFrame
@@ -78,7 +85,7 @@ class Recognition:
     """The OR layer after one tick. ``net[l]`` labels l's subnetwork (OUTSIDE if not in view)."""
 
     V_F: np.ndarray  # (n, 5) feature units, eq. 10
-    dV_F: np.ndarray  # (n, 5) variation since the previous tick
+    dV_F: np.ndarray  # (n, 5) variation since the previous frame (a per-frame difference: not a rate)
     w_OR: np.ndarray  # (n, 5) OR weights, eq. 12
     V_OR: np.ndarray  # (n,) OR units, eq. 11
     net: np.ndarray  # (n,) subnetwork label
@@ -87,6 +94,7 @@ class Recognition:
     visible: np.ndarray  # (n,) bool
     events: np.ndarray  # (n,) bit flags EV_* of this tick
     feature_events: np.ndarray  # (n, 5) bool: which features had an event this tick
+    ticks: int = 1  # model ticks of the OR layer this frame covered (0: none; events were not checked)
 
     def members(self, l: int) -> np.ndarray:
         """(n,) bool: the objects of l's subnetwork (visible and nested)."""
@@ -106,6 +114,8 @@ class ObjectRecognition:
         self.V_F = np.full((n, N_F), F(0.0))
         self.V_ref = self.V_F.copy()  # value at each feature's last event (5.3.1)
         self.w_OR = self.V_F.copy()
+        self.V_F_tick = self.V_F.copy()  # V^F at the last model tick (eq. 12 interpolates from it)
+        self.clock = Clock(cfg.tick)
         self.visible = np.zeros(n, bool)  # present: seen, or unseen for less than vanish_time
         self.last_seen = np.full(n, -np.inf)  # [s]
         self.V_F_seen = self.V_F.copy()
@@ -235,14 +245,23 @@ class ObjectRecognition:
             self.V_F = V_F.copy()
             self.V_ref = V_F.copy()
             self.w_OR = V_F.copy()
+            self.V_F_tick = V_F.copy()
         dV = V_F - self.V_F
         flipped = visible != self.visible if self.started else np.zeros(len(visible), bool)
         # events: integrated variation against Theta^F (5.3.1); appearing or vanishing is not a
         # variation of the features (they are unknown while unseen): the integrals restart
         self.V_ref[flipped] = V_F[flipped]
-        fe = np.abs(V_F - self.V_ref) >= cfg.theta_F
-        self.V_ref = np.where(fe, V_F, self.V_ref)
-        self.w_OR = self.w_OR + cfg.eta_OR * (V_F - self.w_OR)  # eq. 12
+        ticks = self.clock.steps(frame.t)  # on the model's clock, not per frame
+        if ticks:
+            fe = np.abs(V_F - self.V_ref) >= cfg.theta_F
+            self.V_ref = np.where(fe, V_F, self.V_ref)
+            last = self.V_F_tick
+            for k in range(ticks):  # eq. 12, once per tick; between frames V^F interpolated
+                target = V_F if k == ticks - 1 else last + (k + 1) / ticks * (V_F - last)
+                self.w_OR = self.w_OR + cfg.eta_OR * (target - self.w_OR)
+            self.V_F_tick = V_F
+        else:
+            fe = np.zeros_like(self.V_ref, dtype=bool)
         V_OR = F(np.sum(self.w_OR * V_F, axis=1))  # eq. 11
         # nesting and hiding
         vanished = self.visible & ~visible
@@ -314,5 +333,6 @@ class ObjectRecognition:
                     events[net == net[c]] |= EV_DISAPPEAR
         self.V_F, self.visible, self.position, self.net = V_F, visible, pos, net
         self.started = True
-        return Recognition(V_F, dV, self.w_OR.copy(), V_OR, net.copy(), self.inside.copy(), pos, visible, events, fe)
+        return Recognition(V_F, dV, self.w_OR.copy(), V_OR, net.copy(), self.inside.copy(), pos, visible, events, fe,
+                           ticks)
 

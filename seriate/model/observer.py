@@ -86,6 +86,7 @@ class Observer:
         self.recognition = ObjectRecognition(cfg.recognition, self.kinds)
         self.assemblies = CellAssemblies(cfg.assemblies, n)
         self.clock = Clock(cfg.assemblies.tick)
+        self.V_F_tick: np.ndarray | None = None  # V^F at the CA layer's last tick (eq. 13's dV^F)
         self.snap_position: list[np.ndarray] = []  # per CA: (n, 3) positions when it was made
         self.snap_inside: list[np.ndarray] = []  # per CA: (n,) container of each object (OUTSIDE: none)
         self.seen = np.zeros(n, bool)
@@ -119,13 +120,26 @@ class Observer:
         f = att.focus
         in_focus = self._focus_region(rec, f)  # where events are seen
         attended = rec.members(f) if f != NO_FOCUS else np.zeros_like(in_focus)  # V^SA-O of eq. 15
-        ca.satisfaction(rec.net, rec.position, drive, attended)
-        self._first_parsing(rec, frame.t, drive)
+        # the CA layer runs on the model's clock (assemblies.tick), not per camera frame: its
+        # satisfaction (eq. 15), the making of CAs and eqs. 13, 14 and precedence, once per frame
+        # that ticks. At 60 Hz a CA made on a frame between ticks was satisfied (S = 1 at creation)
+        # on no tick: it never became active and learnt no precedence link. The events are
+        # registered on every frame (their onsets and windows are in seconds).
+        ticks = self.clock.steps(frame.t)
+        if ticks:
+            ca.satisfaction(rec.net, rec.position, drive, attended)
+            self._first_parsing(rec, frame.t, drive)
         self._register_events(rec, frame.t)
-        if in_focus.any():
+        if ticks and in_focus.any():
             self._consume(rec, in_focus, frame.t, drive)
-        for _ in range(self.clock.steps(frame.t)):  # eqs. 13, 14, precedence on the model's clock
-            ca.update(rec.V_F, rec.dV_F)
+        if ticks:  # eqs. 13, 14, precedence
+            # eq. 13's |dV^F| is the variation over one tick (frames between ticks add up; a frame
+            # of two ticks spreads its variation over both), V^F interpolated between ticks
+            last = self.V_F_tick if self.V_F_tick is not None else rec.V_F
+            dV = (rec.V_F - last) / ticks
+            for k in range(ticks):
+                ca.update(rec.V_F if k == ticks - 1 else last + (k + 1) * dV, dV)
+            self.V_F_tick = rec.V_F
         if self.record:
             tr = self.trace
             tr.t.append(frame.t)

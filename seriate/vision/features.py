@@ -47,7 +47,9 @@ class SegLut:
             raise VisionError(f"watched link indices must be below {self.LINKS - 1} (a robot with more links?)")
         n_body = max([b for b, _, _ in pairs], default=0) + 1
         # row = body, column = link + 1; one extra entry at the end: "other" (background too)
-        self.flat = np.full(n_body * self.LINKS + 1, self.n_labels, dtype=np.int16)
+        # int8 labels when they fit (a smaller table and output: the lookup runs over every pixel)
+        dtype = np.int8 if self.n_labels < np.iinfo(np.int8).max else np.int16
+        self.flat = np.full(n_body * self.LINKS + 1, self.n_labels, dtype=dtype)
         for b, lk, i in pairs:
             self.flat[b * self.LINKS + lk + 1] = i
 
@@ -60,11 +62,16 @@ class SegLut:
 @dataclass(frozen=True)
 class Rays:
     """Per pixel (H*W rows) ``table`` = (1, ax, ay, col, yup): the camera-frame point is
-    depth * (forward + ax right + ay up); (col, yup) the pixel's column and minus its row."""
+    depth * (forward + ax right + ay up); (col, yup) the pixel's column and minus its row.
+    ``pixel`` (H*W, 11), contiguous, is what ``FeatureExtractor.measure`` gathers per object
+    pixel in one ``take``: (1, ax, ay), the pixel's projections on the first three contact
+    directions, then (col, yup, col^2, col yup, yup^2) for the image moments: per-pixel
+    constants computed once instead of every frame."""
 
     width: int
     height: int
     table: np.ndarray  # (H*W, 5)
+    pixel: np.ndarray  # (H*W, 11)
 
     @classmethod
     def make(cls, width: int, height: int, fov_deg: float) -> "Rays":
@@ -76,7 +83,15 @@ class Rays:
         ax = ((2.0 * cols / width) - 1.0) * tx
         ay = (1.0 - 2.0 * (rows + 1.0) / height) * ty
         table = np.column_stack([np.ones(ax.size), ax.ravel(), ay.ravel(), cols.ravel(), -rows.ravel()])
-        return cls(width, height, table.astype(float))
+        table = table.astype(float)
+        cy = table[:, 3:5]
+        pixel = np.empty((table.shape[0], 11))
+        pixel[:, 0:3] = table[:, 0:3]
+        np.matmul(cy, _CONTACT_DIRS[:3].T, out=pixel[:, 3:6])
+        pixel[:, 6:8] = cy
+        np.multiply(cy, cy[:, 0:1], out=pixel[:, 8:10])  # col^2, col yup
+        np.multiply(cy[:, 1], cy[:, 1], out=pixel[:, 10])  # yup^2
+        return cls(width, height, table, pixel)
 
 
 def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
@@ -189,9 +204,9 @@ class FeatureExtractor:
         seg = np.concatenate([im.seg.reshape(-1) for im in images]) if E > 1 else images[0].seg.reshape(-1)
         lab_all = self.lut(seg)  # (E*P,) labels of each eye's pixels
         idx = np.flatnonzero(lab_all < L)
-        g = lab_all[idx] + self.g_offset[idx]  # label per (eye, object), int16: radix sort
+        g = lab_all.take(idx) + self.g_offset.take(idx)  # label per (eye, object), int16: radix sort
         order = np.argsort(g, kind="stable")
-        idx, g = idx[order], g[order].astype(np.intp)
+        idx, g = idx.take(order), g.take(order).astype(np.intp)
         pix = idx % P if E > 1 else idx
         count = np.bincount(g, minlength=EL)
         cum = np.cumsum(count)
@@ -205,8 +220,8 @@ class FeatureExtractor:
         depth = np.concatenate([im.depth.reshape(-1) for im in images]) if E > 1 else images[0].depth.reshape(-1)
         rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
         bounds = [0] + [int(cum[(k + 1) * L - 1]) for k in range(E)]  # pixels are sorted eye by eye
-        z = linear_depth(depth[idx].astype(float), self.near, self.far)
-        px = self.rays.table[pix]  # (1, ax, ay, col, yup) per pixel
+        z = linear_depth(depth.take(idx).astype(float), self.near, self.far)
+        px = self.rays.pixel.take(pix, axis=0)  # (m, 11) per-pixel constants (Rays.pixel)
         cam = px[:, 0:3] * z[:, None]  # (depth, right, up) in the camera frame [m]
         m = idx.size
         ext = np.empty((m, 9))  # p - origin (3), s, t, contact projections (3), depth
@@ -215,14 +230,11 @@ class FeatureExtractor:
             tmp = cam[a:b] @ m5[k]
             tmp += off5[k]
             ext[a:b, 0:5] = tmp
-        cy = px[:, 3:5]
-        np.matmul(cy, _CONTACT_DIRS[:3].T, out=ext[:, 5:8])
+        ext[:, 5:8] = px[:, 3:6]  # projections on the contact directions
         ext[:, 8] = z
         sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
         sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
-        sm[:, 3:5] = cy
-        np.multiply(cy, cy[:, 0:1], out=sm[:, 5:7])  # col^2, col yup
-        np.multiply(cy[:, 1], cy[:, 1], out=sm[:, 7])  # yup^2
+        sm[:, 3:8] = px[:, 6:11]
         hi = np.zeros((EL, 9))
         lo = np.zeros((EL, 9))
         mean = np.zeros((EL, 8))
@@ -242,7 +254,7 @@ class FeatureExtractor:
         out[:, 6:9] = hi[:, :3] - lo[:, :3]  # world-axis extents
 
         # Taper: lateral extent of the top half against the bottom half (second pass).
-        key = 2 * g + (ext[:, 2] > z_c[g])
+        key = 2 * g + (ext[:, 2] > z_c.take(g))
         t_hi = np.full(2 * EL, -np.inf)
         t_lo = np.full(2 * EL, np.inf)
         np.maximum.at(t_hi, key, ext[:, 4])
@@ -264,18 +276,18 @@ class FeatureExtractor:
         pr = np.rint(-(c2[:, 1:2] + along * _CONTACT_DIRS[:, 1])).astype(np.intp)
         inside = (pc >= 0) & (pc < W) & (pr >= 0) & (pr < H) & (count > 0)[:, None]
         flat = np.where(inside, self.eye_px + pr * W + pc, 0)
-        contact_label = np.where(inside, lab_all[flat], -1)
+        contact_label = np.where(inside, lab_all.take(flat), -1).astype(np.int16, copy=False)
         n_in = inside.sum(axis=1)
-        csum = (rgb[flat, :3] * inside[..., None]).sum(axis=1)
+        csum = (np.take(rgb, flat, axis=0)[..., :3] * inside[..., None]).sum(axis=1)
         out[:, 14:17] = np.where(n_in[:, None] > 0, csum / (255.0 * np.maximum(n_in, 1))[:, None], out[:, 0:3])
 
         # Per eye visibility (eq. 1): enough pixels and not embedded. Embedded: at least 3 contact
         # points on containers (cups) other than itself, none on the scene ("other": table,
         # background), and a container nearer to the eye there than the object's nearest pixel (its
         # front wall is in front: a cup merely standing before a larger one is not embedded).
-        on_cont = inside & self.cont[np.where(inside, contact_label, other)] & (contact_label != self.own)
+        on_cont = inside & self.cont.take(np.where(inside, contact_label, other)) & (contact_label != self.own)
         on_scene = inside & (contact_label == other)
-        nearer = on_cont & (linear_depth(depth[flat].astype(float), self.near, self.far) < lo[:, 8:9])
+        nearer = on_cont & (linear_depth(depth.take(flat).astype(float), self.near, self.far) < lo[:, 8:9])
         embedded = (on_cont.sum(axis=1) >= 3) & ~on_scene.any(axis=1) & nearer.any(axis=1)
         seen = (count >= self.min_pixels) & ~embedded
 
@@ -334,7 +346,8 @@ def encode_units(
     u[:, 4, 2] = 0.5 + 0.5 * cfg.taper_gain * taper
     u[:, 5, 0:2] = 0.5 + 0.5 * orient
     u[:, 5, 2] = elongation
-    np.clip(u, 0.0, 1.0, out=u)
+    np.maximum(u, 0.0, out=u)  # clip to [0, 1] (NaN stays NaN, as with np.clip)
+    np.minimum(u, 1.0, out=u)
     finite = np.logical_and.reduce(np.isfinite(u.reshape(n, 18)), axis=1)
     u[~(visible & finite)] = 0.0  # eq. 1 (and no NaN ever leaves)
     return u

@@ -87,7 +87,7 @@ class FrameSource(ABC):
         """
         vis = m.visible
         dt = (t - self._prev_t) if self._prev_t is not None else 0.0
-        known = vis & np.all(np.isfinite(self._prev_centre), axis=1) & (dt > 0)
+        known = vis & np.isfinite(self._prev_centre).all(axis=1) & (dt > 0)
         if m.velocity is not None:
             raw = m.velocity
         else:  # motion from successive frames

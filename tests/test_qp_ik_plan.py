@@ -3,7 +3,8 @@
 A target the plain descent reaches gets no posture reference and bit-identical steps; a target
 it misses (so_arm: sampled beyond the reach of the descent from home, which ends against the
 elbow's limit) gets a reference inside the limits, deterministically, and is then reached; new
-targets clear the reference; starts outside the limits and gaze targets are not planned.
+targets clear the reference; starts outside the limits are not planned (gaze and palm-axis
+targets are: tests/test_qp_ik_plan_tasks.py).
 """
 
 from __future__ import annotations
@@ -91,7 +92,7 @@ def test_new_targets_clear_the_reference():
     np.testing.assert_array_equal(r.q, plain.q)
 
 
-def test_no_plan_from_outside_the_limits_or_for_a_gaze_target():
+def test_no_plan_from_outside_the_limits():
     robot, hand, ctl, q0, targets = so_arm()
     bad = q0.copy()
     bad[ctl._iq[0]] = ctl.q_max[0] + 0.2
@@ -99,7 +100,11 @@ def test_no_plan_from_outside_the_limits_or_for_a_gaze_target():
     out = ctl.solve_to(targets, bad, max_steps=MAX_STEPS)  # brought back inside as before
     qc = out.q[ctl._iq]
     assert np.all(qc <= ctl.q_max + 1e-6)
+
+
+def test_a_gaze_target_the_descent_reaches_is_planned_direct():
     humanoid, palm, joints = robot_under_test("caretaker")
     gaze = QPController(humanoid, joints + HEAD_JOINTS + EYE_JOINTS["left"], palm, EYE_LINK["left"])
     t = Targets(hand_position=np.array([0.3, 0.2, 0.4]), gaze_point=np.array([0.5, 0.0, 0.3]))
-    assert gaze.plan(home(humanoid, gaze), t) is None
+    plan = gaze.plan(home(humanoid, gaze), t)
+    assert plan is not None and plan.direct and gaze.posture_reference is None

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .tasks import axis_task
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _STALL_ITERATIONS = 10  # a descent stops when its |e|^2 fell by less than _STALL_PROGRESS
 _STALL_PROGRESS = 0.01  # (a fraction) over this many iterations
@@ -61,23 +63,28 @@ class BranchPlan:
 
 
 def descend(model, data, q_full, coords, iv, fid, hp, hr, q_lim, max_step, p: BranchSearch,
-            max_iterations: int | None = None):
+            max_iterations: int | None = None, ha=None):
     """Projected LM descent of the controlled joints (``coords``: their coordinates in q,
-    robot_model.JointCoordinates; ``iv``: their indices in v) of ``q_full``.
+    robot_model.JointCoordinates; ``iv``: their indices in v) of ``q_full``; ``ha``: the palm
+    axis (unit (3,), tasks.axis_task) instead of a rotation ``hr``, its turn about it free.
 
     Returns (q_full at the end, reached, hand distance [m] at the end, iterations run)."""
     q = q_full.copy()
     x = coords.get(q)
     max_iterations = p.iterations if max_iterations is None else max_iterations
     lo, hi = q_lim
-    w = np.repeat([1.0, p.orientation_cost], 3) if hr is not None else None
+    w = np.repeat([1.0, p.orientation_cost], 3) if hr is not None or ha is not None else None
     e2_before = np.inf  # |e|^2 _STALL_ITERATIONS iterations ago
     k_done = 0
     for k in range(max_iterations):
         J = pin.computeFrameJacobian(model, data, q, fid, _LWA)[:, iv]
         M = data.oMf[fid]
         e_p = hp - M.translation
-        if hr is None:
+        if ha is not None:  # the palm's axis (2 rows of freedom, as the controller's task)
+            e_r, J_a, angle = axis_task(M.rotation, J, ha)
+            ok = e_p @ e_p <= (0.5 * p.position_tolerance) ** 2 and angle <= 0.5 * p.rotation_tolerance
+            e, J = np.concatenate([e_p, e_r]) * w, np.vstack([J[:3], J_a]) * w[:, None]
+        elif hr is None:
             ok = e_p @ e_p <= (0.5 * p.position_tolerance) ** 2
             e, J = e_p, J[:3]
         else:
@@ -110,6 +117,8 @@ def descend(model, data, q_full, coords, iv, fid, hp, hr, q_lim, max_step, p: Br
     if ok and hr is not None:
         e_r = pin.log3(hr @ M.rotation.T)
         ok = e_r @ e_r <= p.rotation_tolerance ** 2
+    if ok and ha is not None:
+        ok = axis_task(M.rotation, np.zeros((6, 0)), ha)[2] <= p.rotation_tolerance
     return q, bool(ok), float(np.sqrt(e_p @ e_p)), k_done + 1
 
 
@@ -137,7 +146,7 @@ def reach_sphere(model, data, q, joint_ids, fid) -> tuple[np.ndarray, float] | N
 
 
 def branch_solutions(model, data, q0, coords, iv, fid, hp, hr, q_lim, v_max, p: BranchSearch,
-                     out_of_reach: bool = False
+                     out_of_reach: bool = False, ha=None, moving: np.ndarray | None = None
                      ) -> tuple[list[np.ndarray], tuple[float, np.ndarray | None], int]:
     """Configurations (n,) [rad] of the controlled joints that put the hand on ``hp`` [m] (and
     ``hr``) within the limits ``q_lim`` (2, n), found by descents from the seeds (module
@@ -147,12 +156,19 @@ def branch_solutions(model, data, q0, coords, iv, fid, hp, hr, q_lim, v_max, p: 
 
     The search stops after ``p.budget`` descent iterations over all seeds (deterministic).
     ``out_of_reach``: the target is known to be unreachable (outside :func:`reach_sphere`), so
-    only the closest point is looked for, from the deterministic seeds and 16 random ones."""
+    only the closest point is looked for, from the deterministic seeds and 16 random ones.
+    ``ha``: a palm-axis target (see :func:`descend`). ``moving`` (n,) bool: the joints that move
+    the hand (None: all); the others (a head, the eyes) keep their value in every seed, since
+    the hand's descent cannot move them (their Jacobian columns are zero)."""
     qc0 = coords.get(q0)
     # the box the seeds are drawn from: the limits, at most a turn either side of q0
     lo, hi = np.maximum(q_lim[0], qc0 - _TURN), np.minimum(q_lim[1], qc0 + _TURN)
+    if moving is not None and not np.all(moving):
+        lo, hi = np.where(moving, lo, qc0), np.where(moving, hi, qc0)
     seeds = [qc0, 0.5 * (lo + hi)]
     for i in range(len(qc0)):
+        if moving is not None and not moving[i]:
+            continue
         s = qc0.copy()
         s[i] = lo[i] + hi[i] - s[i]  # joint i mirrored about mid-range
         seeds.append(s)
@@ -167,7 +183,7 @@ def branch_solutions(model, data, q0, coords, iv, fid, hp, hr, q_lim, v_max, p: 
             break
         coords.put(q, s)
         sol, ok, dist, k = descend(model, data, q, coords, iv, fid, hp, hr, q_lim, p.trust_step, p,
-                                   min(p.iterations, p.budget - used))
+                                   min(p.iterations, p.budget - used), ha)
         used += k
         if not ok and dist < closest[0]:
             closest = (dist, coords.get(sol).copy())

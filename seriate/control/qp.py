@@ -155,14 +155,24 @@ class QPController(KinematicSolver):
         self._E_after = 0.0  # sum of cost^2 |e|^2 after the last step
         self._ref: np.ndarray | None = None  # (n,) [rad] posture reference of a planned reach
         self._ref_key: tuple | None = None  # targets the reference was planned for
+        self._ref_motion = False  # the reference was planned for a motion (a path): kept until the next plan
         self._w2_ref = cfg.reference_cost ** 2
+        # the joints that move the hand (its frame's chain); the others (a head, the eyes) are
+        # not searched by the plan, and a reference leaves them to the posture task
+        if self._hand_id is not None:
+            support = set(model.supports[model.frames[self._hand_id].parentJoint])
+            self._moving = np.array([j in support for j in self._joint_ids])
+        else:
+            self._moving = np.ones(n, dtype=bool)
+        self._w2_ref_vec = (None if self._moving.all() else
+                            np.where(self._moving, self._w2_ref, self._w2["posture"]))
         self._search = BranchSearch(
             cfg.branch_iterations, cfg.branch_trust_step, cfg.branch_random_seeds, cfg.branch_enough, cfg.branch_seed,
             cfg.branch_distinct, cfg.position_tolerance, cfg.rotation_tolerance,
             cfg.orientation_cost / cfg.position_cost, cfg.damping, cfg.branch_budget,
         )
         self._scratch = model.createData()  # kinematics of the branch search (no motion)
-        self._twin: QPController | None = None  # scratch controller of plan's simulated reaches
+        self._twins: dict[bool, QPController] = {}  # scratch controllers of plan's simulated reaches (by gaze)
         self.last_plan: BranchPlan | None = None  # the plan of the last solve_to
 
     @property
@@ -298,8 +308,8 @@ class QPController(KinematicSolver):
         if key is None or key != self._targets_key:  # new target values (or not arrays)
             self._check_targets(targets)
             self._targets_key = key
-            if key is None or key != self._ref_key:  # the reference belongs to other targets
-                self._ref = self._ref_key = None
+            if (key is None or key != self._ref_key) and not self._ref_motion:  # the reference belongs
+                self._ref = self._ref_key = None  # to other targets (a motion's: to all of its targets)
             self._kappa = 1.0  # new targets: plain LM damping again
             self._e_ready = None
             self._hp_l = None if hp is None else _floats(hp)
@@ -344,8 +354,8 @@ class QPController(KinematicSolver):
             k = self._k_posture
             rhs = [-((p - x) * k) for p, x in zip(self._q_posture_l, qc)]
         elif ref is not None:  # a planned reach: the posture task pulls towards the chosen branch's solution
-            d0 = self._coords.difference(ref, np.array(qc)) if self._cont else ref - np.array(qc)
-            c = d0 * (-self._w2_ref * gain)
+            d0 = self._ref_error(ref, np.array(qc))
+            c = d0 * (-self._w2_ref * gain) if self._w2_ref_vec is None else d0 * (-gain * self._w2_ref_vec)
             rhs = [-v for v in c.tolist()] if g is None else [gi - v for v, gi in zip(c.tolist(), g)]
         other = (hr is not None and hp is None) or ha is not None or gp is not None
         if other:  # the other tasks add into c as an array
@@ -371,7 +381,10 @@ class QPController(KinematicSolver):
         if first:
             H.fill(0.0)
         mu = cfg.damping + self._kappa * lm * gain * gain * E0  # Levenberg-Marquardt
-        np.add(self._H_diag, (w2["posture"] if ref is None else self._w2_ref) + mu, self._H_diag)
+        if ref is None or self._w2_ref_vec is None:
+            np.add(self._H_diag, (w2["posture"] if ref is None else self._w2_ref) + mu, self._H_diag)
+        else:  # the reference on the hand's joints, the posture task on the others
+            np.add(self._H_diag, self._w2_ref_vec + mu, self._H_diag)
         if other:
             rhs = np.negative(c).tolist()
         self._lo, self._hi, self._rhs = lo, hi, rhs  # this step's QP (with H): last_qp()
@@ -415,14 +428,27 @@ class QPController(KinematicSolver):
             E0 += Eh0
             E1 += w2["horizon"] * sum(k[1][2, 1] ** 2 for k in self._kinematics(q_next)[self._first_eye:])
         if ref is not None:  # the overshoot test sees the posture reference's share too
-            d1 = self._coords.difference(ref, np.array(qn)) if self._cont else ref - q_next[self._sq]
-            E0 += self._w2_ref * float(d0 @ d0)
-            E1 += self._w2_ref * float(d1 @ d1)
+            d1 = self._ref_error(ref, np.array(qn))
+            if self._w2_ref_vec is None:
+                E0 += self._w2_ref * float(d0 @ d0)
+                E1 += self._w2_ref * float(d1 @ d1)
+            else:
+                E0 += float(self._w2_ref_vec @ (d0 * d0))
+                E1 += float(self._w2_ref_vec @ (d1 * d1))
         # adaptive LM: a step that raised the error overshot (near a singularity or a local
         # minimum on a limit, where |e|^2 damps too little): damp more until the error falls
         self._kappa = min(self._kappa * 4.0, _KAPPA_MAX) if E1 > E0 else max(self._kappa * 0.5, 1.0)
         return StepResult(q_next, np.array(rate), pe, re, ge,
                           {"mu": mu, "kappa": self._kappa, "clipped": excess, "qp_status": status})
+
+    def _ref_error(self, ref: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """(n,) [rad] from the joints ``x`` to the reference (the hand's joints) and to the
+        posture (the joints that do not move the hand, when there are such)."""
+        d = self._coords.difference(ref, x) if self._cont else ref - x
+        if self._w2_ref_vec is not None:
+            dp = self._coords.difference(self._q_posture, x) if self._cont else self._q_posture - x
+            d = np.where(self._moving, d, dp)
+        return d
 
     def last_qp(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """H (n, n), c (n,), lb, ub (n,) of the last step's QP, as arrays (tests, diagnostics)."""
@@ -478,33 +504,43 @@ class QPController(KinematicSolver):
 
     # -- a planned reach -----------------------------------------------------------------------
     def plan(self, q: np.ndarray, targets: Targets, dt: float | None = None,
-             max_steps: int | None = None) -> BranchPlan | None:
+             max_steps: int | None = None, path: Sequence[Targets] | None = None) -> BranchPlan | None:
         """Choose the branch a reach from ``q`` to ``targets`` heads for (no motion).
 
         Simulates the reach (steps of ``dt`` [s], at most ``max_steps``, from the config when
-        None) on a scratch twin of this controller. When it gets there, nothing changes. Else
-        the configurations that reach the hand target within the limits (global_ik.py) are
-        simulated, nearest first, with the posture reference at each, up to
+        None) on a scratch twin of this controller, with every task of ``targets`` (gaze, palm
+        axis, horizon too). ``path``: the targets of the steps before ``targets`` (a motion
+        primitive's segment, one step each), simulated first. When the hand gets there (its
+        position and rotation or palm axis within tolerance; the gaze is not required), nothing
+        changes. Else the configurations that put the hand on its target (position and rotation
+        or palm axis) within the limits (global_ik.py; the joints that do not move the hand keep
+        their value) are simulated, nearest first, with the posture reference at each, up to
         ``branch_candidates``: the first that gets there, else the one that ends nearest (none
-        if the plain reach ends nearer), becomes the posture reference of the steps towards
-        these ``targets``; new targets clear it. None (no plan) without a hand target, with a
-        gaze target, or from outside the limits. Deterministic; its cost is per target.
+        if the plain reach ends nearer), becomes the posture reference of the hand's joints for
+        the steps towards these ``targets`` (the other joints keep the posture task, so the
+        gaze stays the gaze task's); new targets clear it, or with a ``path``, the next plan.
+        None (no plan) without a hand target or from outside the limits. Deterministic; its
+        cost is per target.
         """
         t_start = time.perf_counter()
         q = self._check_q(q)
         self._check_targets(targets)
+        path = list(path) if path is not None else None
+        for t in path or ():
+            self._check_targets(t)
         self._ref = self._ref_key = None
+        self._ref_motion = False
         self._targets_key = None  # the real steps start as the simulated ones (plain LM damping)
-        hp, hr = targets.hand_position, targets.hand_rotation
-        key = _targets_key(hp, hr, targets.gaze_point, targets.hand_axis)
+        hp, hr, ha = targets.hand_position, targets.hand_rotation, targets.hand_axis
+        key = _targets_key(hp, hr, targets.gaze_point, ha)
         cfg = self.cfg
-        if (hp is None or targets.gaze_point is not None or targets.hand_axis is not None or key is None
+        if (hp is None or key is None
                 or len(outside(self._coords.get(q), self.q_min, self.q_max, cfg.limit_tolerance))):
             return None
         dt = cfg.dt if dt is None else dt
         steps = cfg.max_steps if max_steps is None else max_steps
-        direct = self._simulate(q, targets, key, None, dt, steps)
-        if direct.status is Status.DONE:
+        direct = self._simulate(q, targets, key, None, dt, steps, path)
+        if self._reached(direct):
             return BranchPlan(None, True, 0, 1, direct.remaining, time.perf_counter() - t_start)
         # a target outside the sphere the hand cannot leave needs no search for a solution
         sphere = reach_sphere(self._model, self._scratch, q, self._joint_ids, self._hand_id)
@@ -512,39 +548,57 @@ class QPController(KinematicSolver):
         candidates, (closest, q_closest), iterations = branch_solutions(
             self._model, self._scratch, q, self._coords, self._iv, self._hand_id, np.asarray(hp, float),
             None if hr is None else np.asarray(hr, float), self._q_lim, self.v_max, self._search, out_of_reach,
+            None if ha is None else np.asarray(ha, float), self._moving,
         )
         best, best_remaining, sims = None, direct.remaining, 1
         for q_ref in candidates[: cfg.branch_candidates]:
-            out = self._simulate(q, targets, key, q_ref, dt, steps)
+            out = self._simulate(q, targets, key, q_ref, dt, steps, path)
             sims += 1
-            if out.status is Status.DONE or out.remaining < best_remaining:
+            if self._reached(out) or out.remaining < best_remaining:
                 best, best_remaining = q_ref, out.remaining
-            if out.status is Status.DONE:
+            if self._reached(out):
                 break
         # no configuration reaches it: head for the closest point the search found, if the
         # plain reach stops farther from the target than that point by more than the tolerance
         if not candidates and q_closest is not None and direct.remaining > closest + cfg.position_tolerance:
-            out = self._simulate(q, targets, key, q_closest, dt, steps)
+            out = self._simulate(q, targets, key, q_closest, dt, steps, path)
             sims += 1
             if out.remaining < best_remaining - cfg.position_tolerance:
                 best, best_remaining = q_closest, out.remaining
         if best is not None:
-            self._ref, self._ref_key = best, key
+            self._ref, self._ref_key, self._ref_motion = best, key, path is not None
         found = min(closest, best_remaining) if not candidates else 0.0
         return BranchPlan(best, False, len(candidates), sims, best_remaining, time.perf_counter() - t_start,
                           found, iterations)
 
-    def _simulate(self, q, targets, key, q_ref, dt, steps) -> Outcome:
-        """A reach on the scratch twin (same robot, tasks and config), with posture reference q_ref."""
-        twin = self._twin
-        if twin is None:
-            twin = self._twin = QPController(
-                self.robot, self.controlled_joints, self.hand_frame, (), replace(self.cfg, global_ik=False)
+    def _reached(self, out: Outcome) -> bool:
+        """Did a simulated reach get the hand there (position, and rotation or palm axis)?"""
+        if out.status is Status.DONE:
+            return True
+        cfg = self.cfg
+        return out.remaining <= cfg.position_tolerance and not out.rotation_error > cfg.rotation_tolerance
+
+    def _simulate(self, q, targets, key, q_ref, dt, steps, path=None) -> Outcome:
+        """A reach on a scratch twin (same robot, tasks and config), with posture reference
+        q_ref, through the targets of ``path`` first (one step each)."""
+        gaze = targets.gaze_point is not None or any(t.gaze_point is not None for t in path or ())
+        twin = self._twins.get(gaze)
+        if twin is None:  # the eyes' kinematics only when a gaze needs them
+            twin = self._twins[gaze] = QPController(
+                self.robot, self.controlled_joints, self.hand_frame, self.eye_frames if gaze else (),
+                replace(self.cfg, global_ik=False),
             )
-        twin._ref, twin._ref_key = q_ref, key
+        twin._ref, twin._ref_key, twin._ref_motion = q_ref, key, path is not None and q_ref is not None
         twin._targets_key = None  # fresh: validated again, plain LM damping
         twin.q_posture = self.q_posture
+        for t in path or ():
+            q = twin.step(q, t, dt).q
         return _step_until(twin, q, targets, dt, ConvergenceMonitor.from_config(self.cfg, steps))
+
+    def clear_plan(self) -> None:
+        """Drop the posture reference of the last plan (a motion's is otherwise kept until the next plan)."""
+        self._ref = self._ref_key = None
+        self._ref_motion = False
 
     @property
     def posture_reference(self) -> np.ndarray | None:

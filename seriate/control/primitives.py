@@ -101,7 +101,8 @@ class MotorServo:
     """
 
     def __init__(self, scene, robot: str, solver: str = "dls", control: ControlConfig | None = None,
-                 control_steps: int = 4, on_step: list[Callable] | None = None, hold_idle: bool = True):
+                 control_steps: int = 4, on_step: list[Callable] | None = None, hold_idle: bool = True,
+                 plan: bool = False):
         self.scene = scene
         self.robot = robot
         self.body = scene.robots[robot]
@@ -122,6 +123,10 @@ class MotorServo:
         }
         self.control_steps = control_steps
         self.hold_idle = hold_idle  # correct the idle arm against the trunk's motion (_hold_idle)
+        # before each segment, the solver's plan (QPController.plan, when it has one and
+        # control.global_ik is on) simulates it and, if the hand would stall, picks a branch
+        self.plan_segments = plan and cfg.global_ik
+        self._gaze_point: np.ndarray | None = None  # [m] world, the last control step's gaze point
         self.dt = control_steps * scene.dt  # [s] control period
         self.q_ref = scene.joint_positions(robot, self.names)  # commanded configuration [rad]
         # each step's posture reference is where the arm is: the posture task then only damps
@@ -165,14 +170,8 @@ class MotorServo:
 
         ``rotation`` LEVEL: the palm faces down, its turn about the vertical free (the solver's
         2-D ``hand_axis`` task: a full rotation target would hold the turn where it is)."""
-        g = self.gaze()
-        level_ = isinstance(rotation, str)
-        targets = Targets(
-            hand_position=None if position is None else self.body.to_base(position),
-            hand_rotation=None if rotation is None or level_ else self.body.rotation_to_base(rotation),
-            gaze_point=None if g is None else self.body.to_base(g),
-            hand_axis=self.body.rotation_to_base(_PALM_AXIS_DOWN[:, None])[:, 0] if level_ else None,
-        )
+        g = self._gaze_point = self.gaze()
+        targets = self._targets(position, rotation, g)
         if side is not None and (position is not None or rotation is not None):
             r = self._step(self.solvers[side], targets)
             if self.hold_idle:
@@ -196,6 +195,27 @@ class MotorServo:
         for f in self.on_step:
             f(self.scene)
         return r
+
+    def _targets(self, position, rotation, g) -> Targets:
+        """The solver's targets (base frame) of a hand ``position``/``rotation`` and gaze ``g`` (world)."""
+        level_ = isinstance(rotation, str)
+        return Targets(
+            hand_position=None if position is None else self.body.to_base(position),
+            hand_rotation=None if rotation is None or level_ else self.body.rotation_to_base(rotation),
+            gaze_point=None if g is None else self.body.to_base(g),
+            hand_axis=self.body.rotation_to_base(_PALM_AXIS_DOWN[:, None])[:, 0] if level_ else None,
+        )
+
+    def plan(self, side: str, points: list, rotations: list):
+        """Before a segment of ``side``'s hand through ``points`` (world) with ``rotations`` (as
+        :meth:`tick`), the gaze held where it is: the solver's plan (QPController.plan: simulated
+        through the segment; a branch to head for if the hand would stall), or None."""
+        solver = self.solvers[side]
+        if not self.plan_segments or not hasattr(solver, "plan") or not points:
+            return None
+        path = [self._targets(x, r, self._gaze_point) for x, r in zip(points, rotations)]
+        solver.q_posture = self.q_ref[self._posture_index[id(solver)]]  # as _step sets it
+        return solver.plan(self.q_ref, path[-1], self.dt, None, path[:-1])
 
     def _hold_idle(self, side: str, r: StepResult) -> StepResult:
         """Correct ``r`` so that the idle ``side``'s palm stays where it was left (world frame)."""
@@ -232,9 +252,11 @@ def _segment(servo: MotorServo, side: str, goal: np.ndarray, rotation, duration:
     free = isinstance(rotation, str)
     R1 = R0 if rotation is None else (None if free else rotation)
     n = max(1, int(math.ceil(duration / servo.dt)))
-    for i in range(1, n + 1):
-        s = min_jerk(i / n)
-        servo.tick(side, p0 + s * (goal - p0), LEVEL if free else _interp_rotation(R0, R1, s))
+    points = [p0 + min_jerk(i / n) * (goal - p0) for i in range(1, n + 1)]
+    rotations = [LEVEL if free else _interp_rotation(R0, R1, min_jerk(i / n)) for i in range(1, n + 1)]
+    servo.plan(side, points, rotations)  # the branch to head for, if the hand would stall (QP)
+    for point, rot in zip(points, rotations):
+        servo.tick(side, point, rot)
         if stop is not None and stop():
             return R1, True
     return R1, False

@@ -43,9 +43,10 @@ class Executor:
                                       horizon_cost=cfg.horizon_cost)  # its eyes are the model's camera
         # the caretaker's servo pins its idle palm in the world while the acting arm's solver
         # moves the trunk; for the seated child (palms start in its lap) that contorts the idle
-        # arm and its next reach stalls. The child's idle arm simply rides with the trunk.
+        # arm and its next reach stalls. The child's idle arm simply rides with the trunk. Each
+        # segment is planned first (QP: a branch to head for where the hand would stall).
         self.servo = prim.MotorServo(scene, ACTOR, cfg.solver, control, scene.steps_per_control(CONTROL_RATE), on_step,
-                                     hold_idle=False)
+                                     hold_idle=False, plan=True)
         self.held: dict[str, str | None] = {"left": None, "right": None}  # learned ids
         self.shaped = {"left": False, "right": False}
         self.look: np.ndarray | None = None  # [m] where the eyes look now (world)

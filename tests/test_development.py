@@ -175,3 +175,29 @@ def test_live_mcs_imitates_pot_and_pairing_as_demonstrated(strategy):
         res = run_episode(cfg, "mcs", seed)
         same += bool(res.demo_ok and same_structure(res.final, res.watched.demo.final))
     assert same >= 2
+
+
+@pytest.mark.skipif(int(__import__("os").environ.get("SERIATE_MCS_RATES_SEEDS", "0")) < 1,
+                    reason="live episodes at 15, 30 and 60 Hz (~1 min each): set SERIATE_MCS_RATES_SEEDS=20")
+def test_live_mcs_completes_alike_at_15_30_60_hz():
+    """Issue 14: the MCS child (3 cups, the camera, the caretaker's control at 60 Hz) completes the
+    seriation as often at camera.fps 15 and 60 as at 30 Hz, within one seed in 20;
+    camera.imitation_fps a third of camera.fps (its 10 Hz default at 30). Seeds from
+    SERIATE_SEED_BASE (default 400; the session-5 acceptance used 520, never looked at)."""
+    import os
+
+    from seriate.config import load_config
+    from seriate.episode import run_episode
+
+    n = int(os.environ["SERIATE_MCS_RATES_SEEDS"])
+    base = int(os.environ.get("SERIATE_SEED_BASE", "400"))
+    done = {}
+    for fps in (15.0, 30.0, 60.0):
+        cfg = load_config(None, {"world.n_cups": 3, "camera.source": "camera", "demo.control_rate": 60.0,
+                                 "camera.fps": fps, "camera.imitation_fps": fps / 3})
+        fails = [seed for seed in range(base, base + n) if not run_episode(cfg, "mcs", seed).complete]
+        done[fps] = n - len(fails)
+        print(f"MCS at camera.fps {fps:g}: complete in {done[fps]} of {n} seeds {base}-{base + n - 1} "
+              f"(failing {fails})", flush=True)
+    tol = int(np.ceil(n / 20))
+    assert abs(done[15.0] - done[30.0]) <= tol and abs(done[60.0] - done[30.0]) <= tol, done

@@ -24,9 +24,13 @@ SEED_BASE = int(os.environ.get("SERIATE_SEED_BASE", "400"))  # first acceptance 
 MIN_SHAPING = math.radians(30.0)  # [rad] least wrist turn about the forearm when shaping the hand
 
 
-def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",)):
+def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",), rates: tuple = (),
+                        control_rate: float | None = None, rate_sources: tuple = ("camera",)):
     """Run a seriation demonstration; return the child's frames from each source (one demonstration
-    watched by all of them), the plan, and the hand's turn about its forearm [rad] at each shaping."""
+    watched by all of them), the plan, and the hand's turn about its forearm [rad] at each shaping.
+    ``rates``: frame rates [Hz] at which each of ``rate_sources`` also watches (keys ``(source, fps)``);
+    ``control_rate``: the caretaker's (``demo.control_rate``; 60 Hz lets one demonstration be
+    watched at 15, 30 and 60 frames/s, the sources being polled after each control step)."""
     import pinocchio as pin
 
     from seriate.control import primitives as prim
@@ -35,8 +39,10 @@ def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",)
     from seriate.world.scene import build_scene
     from seriate.world.state import world_state
 
-    cfg = load_config(overrides={"world.n_cups": n_cups, "world.seed": seed, "world.layout": "random",
-                                 "demo.strategy": "seriation"})
+    overrides = {"world.n_cups": n_cups, "world.seed": seed, "world.layout": "random", "demo.strategy": "seriation"}
+    if control_rate is not None:
+        overrides["demo.control_rate"] = control_rate
+    cfg = load_config(overrides=overrides)
     turns: list[float] = []
     shape_hand = prim.shape_hand
 
@@ -50,7 +56,9 @@ def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",)
     scene = build_scene(cfg.world)
     prim.shape_hand = measured_shape_hand
     try:
-        taps = [FeatureTap(scene, replace(cfg.camera, source=s)) for s in sources]
+        keys = list(sources) + [(s, f) for s in rate_sources for f in rates]
+        taps = [FeatureTap(scene, replace(cfg.camera, source=k) if isinstance(k, str)
+                           else replace(cfg.camera, source=k[0], fps=k[1])) for k in keys]
         plan = plan_demonstration(cfg.demo.strategy, world_state(scene), cfg.demo)
 
         def on_step(sc):
@@ -60,7 +68,7 @@ def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",)
     finally:
         prim.shape_hand = shape_hand
         scene.close()
-    return {s: tap.frames for s, tap in zip(sources, taps)}, plan, turns
+    return {k: tap.frames for k, tap in zip(keys, taps)}, plan, turns
 
 
 def expected_steps(plan) -> tuple[list[tuple[str, frozenset]], str]:
@@ -139,3 +147,29 @@ def test_live_order_over_seeds():
               f"{seeds.start}-{seeds.stop - 1} (failing seeds {sorted(fails)})")
     assert not small_turns, small_turns
     assert n - len(failures["camera"]) >= int(np.ceil(0.95 * n)), failures["camera"]
+
+
+@pytest.mark.skipif(int(os.environ.get("SERIATE_LIVE_RATES_SEEDS", "0")) < 1,
+                    reason="set SERIATE_LIVE_RATES_SEEDS=20 to run the frame-rate acceptance (issue 14, ~10 min)")
+def test_live_order_alike_at_15_30_60_hz():
+    """Issue 14: one demonstration per seed (the caretaker's control at 60 Hz) watched by each source
+    at 15, 30 and 60 frames/s; the read-back of the demonstrated order must hold in as many seeds
+    at 15 and at 60 Hz as at 30 Hz, within one seed in 20. Seeds from SERIATE_SEED_BASE (default
+    400; the session-5 acceptance used 520, never looked at)."""
+    n = int(os.environ["SERIATE_LIVE_RATES_SEEDS"])
+    rates = (15.0, 30.0, 60.0)
+    sources = ("camera", "ground_truth")
+    fails = {(s, f): [] for s in sources for f in rates}
+    seeds = range(SEED_BASE, SEED_BASE + n)
+    for seed in seeds:
+        streams, plan, _ = watch_demonstration(seed, sources=(), rates=rates, control_rate=60.0, rate_sources=sources)
+        for key in fails:
+            if check(observe(streams[key], ModelConfig(), record=False), plan):
+                fails[key].append(seed)
+        print(f"seed {seed}: " + ", ".join(f"{s} {f:g} Hz {'fail' if seed in v else 'ok'}"
+                                           for (s, f), v in fails.items()), flush=True)
+    for (s, f), v in fails.items():
+        print(f"{s} at {f:g} Hz: order read back in {n - len(v)} of {n} seeds {seeds.start}-{seeds.stop - 1} "
+              f"(failing {v})")
+    ok = {f: n - len(fails[("camera", f)]) for f in rates}
+    assert abs(ok[15.0] - ok[30.0]) <= int(np.ceil(n / 20)) and abs(ok[60.0] - ok[30.0]) <= int(np.ceil(n / 20)), ok

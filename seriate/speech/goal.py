@@ -8,9 +8,16 @@ word learner. Each phrase's words, their units at 1, respond on every cup the ch
 (``WordLearner.referents``: the OR association plus the feature match on the cup's colour, size
 and shape units, each word weighted by its learned selectivity, :func:`seriate.words.child.word_weights`:
 the response ``R_l = sum_w c_w (A_wl + feature match)`` that gives the cue V^T_word of eq. 4 in
-``seriate instruct "look at ..."``). The phrase binds the cup it responds on most, when that
-exceeds its response on every other cup by at least ``speech.known`` (the margin with which the
-child names a cup, docs/speech.md); else the child cannot tell which cup is meant.
+``seriate instruct "look at ..."``). The phrase binds the cup it responds on most, when one of
+its words is the child's own name for that cup: the word the child would say for it
+(``speech.describer.cup_names``: of all its words, the one whose response on the cup exceeds its
+response on every other cup by the largest margin, at least ``speech.known``). The child
+understands a phrase as it would speak it; else it cannot tell which cup is meant. (A margin of
+``speech.known`` on the weighted response itself was tried first, tuning seeds 900-909: the
+selectivity weights scale the response down, so "red", weight 0.12, response 0.24 on the red cup
+against 0.12 on the purple one, fell below it and "the red cup" was refused in 4 of 10 layouts
+although it picked the red cup; "the" and "cup", whose responses differ a little over the cups,
+are never the child's name for a cup.)
 
 The two bound cups become one target state, the moved cup inside the recipient: a
 ``retrieval.Goal`` whose unit and recipient are the child's own object units of those cups (as
@@ -91,23 +98,26 @@ class Binding:
     margin: float  # R(cup) - R(next cup)
     runner_up: str | None
     words: dict[str, dict[str, float]]  # per known word: weight c_w, weighted response on ``cup``, margin over the next cup
+    name: str | None = None  # the word of the phrase that is the child's own name for ``cup``
 
     def to_dict(self) -> dict:
-        return {"phrase": list(self.phrase), "cup": self.cup, "margin": round(self.margin, 5),
+        return {"phrase": list(self.phrase), "cup": self.cup, "name": self.name, "margin": round(self.margin, 5),
                 "runner_up": self.runner_up, "response": {c: round(v, 5) for c, v in self.response.items()},
                 "words": self.words}
 
     def text(self) -> str:
-        """'cup0 <- "small" 0.012 (+0.004), "red" 0.051 (+0.040); margin 0.047 over cup1'."""
+        """'cup0 <- "small" 0.012 (+0.004), "red" 0.051 (+0.040); margin 0.047 over cup1; its name "red"'
+        (each word's weighted response on the cup and its margin over the word's next cup)."""
         ws = ", ".join(f'"{w}" {d["response"]:.3f} ({d["margin"]:+.3f})' for w, d in self.words.items())
-        return f"{self.cup} <- {ws or 'no known word'}; margin {self.margin:.3f} over {self.runner_up}"
+        return (f"{self.cup} <- {ws or 'no known word'}; margin {self.margin:.3f} over {self.runner_up}"
+                + (f'; its name "{self.name}"' if self.name else ""))
 
 
 def bind_phrase(learner, phrase: tuple[str, ...], cups: list[str], V_E: np.ndarray, weight: np.ndarray,
-                known: float) -> Binding:
+                names: dict[str, str]) -> Binding:
     """The cup of ``cups`` (the child's object ids, external units V_E (n, 3, 3) as it saw them)
-    that the words of ``phrase`` respond on most (InstructionError when none stands out by
-    ``known``)."""
+    that the words of ``phrase`` respond on most; InstructionError unless a word of the phrase
+    is ``names[cup]``, the child's own name for it (:func:`seriate.speech.describer.cup_names`)."""
     said = " ".join(phrase)
     idx = [learner.words.index(w) for w in dict.fromkeys(phrase) if w in learner.words]
     if not idx:
@@ -126,11 +136,13 @@ def bind_phrase(learner, phrase: tuple[str, ...], cups: list[str], V_E: np.ndarr
         per_word[learner.words[k]] = {"weight": round(float(weight[k]), 4), "response": round(float(w[best]), 5),
                                       "margin": round(float(w[best] - (others.max() if others.size else 0.0)), 5)}
     binding = Binding(phrase, cups[best], {c: float(r) for c, r in zip(cups, R)}, margin,
-                      cups[second] if second is not None else None, per_word)
-    if margin < known:
-        raise InstructionError(f"the child cannot tell which cup \"{said}\" is: its words respond "
-                               f"{R[best]:.3f} on {cups[best]} and {R[second]:.3f} on {cups[second]} "
-                               f"(less than speech.known = {known} apart)")
+                      cups[second] if second is not None else None, per_word, names.get(cups[best]))
+    if names.get(cups[best]) not in phrase:
+        said_names = ", ".join(f"{c} \"{w}\"" for c, w in names.items() if w in phrase)
+        raise InstructionError(f"the child cannot tell which cup \"{said}\" is: its words respond most on "
+                               f"{cups[best]} ({R[best]:.3f}; next {cups[second]} {R[second]:.3f}), which none of them "
+                               f"names for it (its name: {names[cups[best]] if cups[best] in names else 'none'}"
+                               f"{'; the phrase names ' + said_names if said_names else ''})")
     return binding
 
 
@@ -138,13 +150,16 @@ def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list
               known: float, t: float = 0.0):
     """(Goal, moved Binding, recipient Binding): the target state "moved cup inside recipient"
     the child forms from the words it knows (InstructionError: a phrase it cannot bind, or both
-    binding the same cup)."""
+    binding the same cup). ``known``: the margin of a cup's name (``speech.known``)."""
     from ..model.retrieval import Goal
     from ..words.child import word_weights
+    from .describer import cup_names
 
     weight = word_weights(learner)
-    a = bind_phrase(learner, moved, cups, V_E, weight, known)
-    b = bind_phrase(learner, into, cups, V_E, weight, known)
+    learner.add_objects(cups)
+    names = cup_names(learner, list(cups), np.asarray(V_E, float), known, exclude=FRAME_WORDS)  # what it would say
+    a = bind_phrase(learner, moved, cups, V_E, weight, names)
+    b = bind_phrase(learner, into, cups, V_E, weight, names)
     if a.cup == b.cup:
         raise InstructionError(f"\"{' '.join(moved)}\" and \"{' '.join(into)}\" bind the same cup for the child "
                                f"({a.cup}): a cup cannot go in itself")

@@ -310,3 +310,30 @@ def test_one_eye_sees_as_two(scene, sources):
     cups = _cups(f1)
     assert np.linalg.norm(f1.positions[cups] - g.positions[cups], axis=1).max() < 0.01
     np.testing.assert_allclose(f1.units[cups, 0], f2.units[cups, 0], atol=0.05)
+
+
+def test_counted_labels_are_counted_per_eye_and_not_measured(scene, sources):
+    """The caretaker's head (the label after the objects) is only counted: its pixels per eye are
+    the mask's own, and the objects' measurements are those of an extractor that measured it."""
+    from seriate.vision.features import FeatureExtractor
+
+    cam, _ = sources
+    images = cam.render()
+    m = cam.extractor.measure(images)
+    head = cam.head_label
+    for k, im in enumerate(images):
+        assert m.counted[k, 0] == int(np.count_nonzero(cam.lut(im.seg) == head))
+    assert m.counted.min() > 100 and m.eye_count.shape[1] == head  # the head in view; objects only
+    full = SegLut.__new__(SegLut)
+    full.__dict__.update(cam.lut.__dict__, n_measured=head + 1, n_counted=0)
+    ex = FeatureExtractor(full, cam.rays, cam.cfg.near, cam.cfg.far, cam.radius, cam.container,
+                          cam.cfg.min_pixels, len(images))
+    ref = ex.measure(images)
+    assert (ref.eye_count[:, head] == m.counted[:, 0]).all()
+    for name in ("count", "colour", "centre", "extent", "taper", "orient", "compactness", "visible"):
+        assert np.array_equal(getattr(ref, name)[:head], getattr(m, name), equal_nan=name != "visible"), name
+
+
+def test_seg_lut_refuses_more_measured_and_counted_labels_than_groups():
+    with pytest.raises(VisionError, match="counted"):
+        SegLut([[(3, -1)], [(5, 18)]], 1, n_measured=2, n_counted=1)

@@ -32,7 +32,7 @@ class CameraSource(FrameSource):
             for lk in range(-1, p.getNumJoints(b, physicsClientId=watch.client)) if (b, lk) not in taken
         ])  # the "robot" label
         self.head_label = n
-        self.lut = SegLut(groups, n, n_measured=n + 1)  # objects and head; robot pixels: labels only
+        self.lut = SegLut(groups, n, n_measured=n, n_counted=1)  # objects; the head counted; robot pixels: labels only
         self.rays = Rays.make(cfg.width, cfg.height, cfg.fov)
         self.radius = np.array([o.radius for o in watch.objects], dtype=float)
         self.container = np.array([o.kind == "cup" for o in watch.objects], dtype=bool)
@@ -53,7 +53,7 @@ class CameraSource(FrameSource):
         f = self.extractor.measure(images)
         self.last_measurement = f
         n = len(self.object_ids)
-        head_px = int(f.eye_count[:, self.head_label].max())
+        head_px = int(f.counted[:, 0].max())  # the caretaker's head (label n)
         return Measurement(
             visible=f.visible[:n],
             colour=f.colour[:n],

@@ -9,9 +9,10 @@ loop runs over objects or pixels: every per-object statistic is one
 ``np.add/maximum/minimum.reduceat`` over the pixels sorted by label.
 
 Labels: 0..n-1 are the watched objects, then extra groups: the first ``n_measured`` labels are
-measured (the objects; the caretaker's head, which only needs a pixel count), the others only
-mark pixels for the embedding test (the robots' other links); ``n_labels`` = "anything else"
-(table, background, bodies not watched).
+measured (the objects), the next ``n_counted`` only counted per eye (the caretaker's head, which
+only needs a pixel count: a quarter of the measured pixels were its own), the others only mark
+pixels for the embedding test (the robots' other links); ``n_labels`` = "anything else" (table,
+background, bodies not watched).
 """
 
 from __future__ import annotations
@@ -36,12 +37,18 @@ class SegLut:
 
     LINKS = 128  # columns per body: link + 1 < 128 (the mask's top byte, sign bit excluded)
 
-    def __init__(self, groups: list[list[tuple[int, int]]], n_objects: int, n_measured: int | None = None):
+    def __init__(self, groups: list[list[tuple[int, int]]], n_objects: int, n_measured: int | None = None,
+                 n_counted: int = 0):
         """``groups[i]`` lists the (body, link) pairs of label i; the first ``n_objects`` are
-        objects, the first ``n_measured`` (default: all) are measured per pixel."""
+        objects, the first ``n_measured`` (default: all) are measured per pixel, the next
+        ``n_counted`` only counted per eye."""
         self.n_objects = n_objects
         self.n_labels = len(groups)
         self.n_measured = self.n_labels if n_measured is None else n_measured
+        self.n_counted = n_counted
+        if self.n_measured + n_counted > self.n_labels:
+            raise VisionError(f"{self.n_measured} measured and {n_counted} counted labels but only "
+                              f"{self.n_labels} label groups")
         pairs = [(b, lk, i) for i, g in enumerate(groups) for (b, lk) in g]
         if any(lk + 1 >= self.LINKS for _, lk, _ in pairs):
             raise VisionError(f"watched link indices must be below {self.LINKS - 1} (a robot with more links?)")
@@ -71,7 +78,8 @@ class Rays:
     width: int
     height: int
     table: np.ndarray  # (H*W, 5)
-    pixel: np.ndarray  # (H*W, 11)
+    pixel: np.ndarray  # (H*W, 5) float
+    moments: np.ndarray  # (H*W, 5) int32
 
     @classmethod
     def make(cls, width: int, height: int, fov_deg: float) -> "Rays":
@@ -85,13 +93,14 @@ class Rays:
         table = np.column_stack([np.ones(ax.size), ax.ravel(), ay.ravel(), cols.ravel(), -rows.ravel()])
         table = table.astype(float)
         cy = table[:, 3:5]
-        pixel = np.empty((table.shape[0], 11))
-        pixel[:, 0:3] = table[:, 0:3]
-        np.matmul(cy, _CONTACT_DIRS[:3].T, out=pixel[:, 3:6])
-        pixel[:, 6:8] = cy
-        np.multiply(cy, cy[:, 0:1], out=pixel[:, 8:10])  # col^2, col yup
-        np.multiply(cy[:, 1], cy[:, 1], out=pixel[:, 10])  # yup^2
-        return cls(width, height, table, pixel)
+        pixel = np.empty((table.shape[0], 5))  # (ax, ay, the three contact projections)
+        pixel[:, 0:2] = table[:, 1:3]
+        np.matmul(cy, _CONTACT_DIRS[:3].T, out=pixel[:, 2:5])
+        moments = np.empty((table.shape[0], 5), dtype=np.int32)  # integers: exact in int32, half the bytes
+        moments[:, 0:2] = cy
+        np.multiply(cy, cy[:, 0:1], out=moments[:, 2:4], casting="unsafe")  # col^2, col yup
+        np.multiply(cy[:, 1], cy[:, 1], out=moments[:, 4], casting="unsafe")  # yup^2
+        return cls(width, height, table, pixel, moments)
 
 
 def linear_depth(d: np.ndarray, near: float, far: float) -> np.ndarray:
@@ -114,6 +123,7 @@ class EyeMeasurement:
     contact_colour: np.ndarray  # (L, 3) mean colour at the N = 6 contact points (eq. 2)
     contact_label: np.ndarray  # (E, L, 6) label under each contact point per eye, -1 off the image
     eye_count: np.ndarray  # (E, L) pixels per eye
+    counted: np.ndarray  # (E, K) pixels per eye of the K labels only counted (SegLut.n_counted)
     visible: np.ndarray  # (L,) bool: enough pixels and not embedded, in at least one eye
 
 
@@ -161,6 +171,7 @@ class FeatureExtractor:
         self.lut, self.rays, self.near, self.far, self.min_pixels = lut, rays, near, far, min_pixels
         E, L = n_eyes, lut.n_measured  # per-pixel measurements for labels < L only
         self.E, self.L, self.other = E, L, lut.n_labels
+        self.counted = range(L, L + lut.n_counted)
         self.P = rays.width * rays.height
         r = np.full(L, np.nan)
         r[: radius.size] = radius
@@ -221,20 +232,22 @@ class FeatureExtractor:
         rgb = np.concatenate([im.rgb.reshape(-1, 4) for im in images]) if E > 1 else images[0].rgb.reshape(-1, 4)
         bounds = [0] + [int(cum[(k + 1) * L - 1]) for k in range(E)]  # pixels are sorted eye by eye
         z = linear_depth(depth.take(idx).astype(float), self.near, self.far)
-        px = self.rays.pixel.take(pix, axis=0)  # (m, 11) per-pixel constants (Rays.pixel)
-        cam = px[:, 0:3] * z[:, None]  # (depth, right, up) in the camera frame [m]
+        px = self.rays.pixel.take(pix, axis=0)  # (m, 5) per-pixel constants (Rays.pixel)
         m = idx.size
+        cam = np.empty((m, 3))  # (depth, right, up) in the camera frame [m]
+        cam[:, 0] = z
+        np.multiply(px[:, 0:2], z[:, None], out=cam[:, 1:3])
         ext = np.empty((m, 9))  # p - origin (3), s, t, contact projections (3), depth
         for k in range(E):  # (at most two eyes)
             a, b = bounds[k], bounds[k + 1]
             tmp = cam[a:b] @ m5[k]
             tmp += off5[k]
             ext[a:b, 0:5] = tmp
-        ext[:, 5:8] = px[:, 3:6]  # projections on the contact directions
+        ext[:, 5:8] = px[:, 2:5]  # projections on the contact directions
         ext[:, 8] = z
         sm = np.empty((m, 8))  # colour, pixel (col, yup) and its products: image moments
         sm[:, 0:3] = np.take(rgb, idx, axis=0)[:, :3]
-        sm[:, 3:8] = px[:, 6:11]
+        sm[:, 3:8] = self.rays.moments.take(pix, axis=0)
         hi = np.zeros((EL, 9))
         lo = np.zeros((EL, 9))
         mean = np.zeros((EL, 8))
@@ -308,6 +321,8 @@ class FeatureExtractor:
             contact_colour=fused[:, 14:17],
             contact_label=contact_label.reshape(E, L, N_CONTACTS),
             eye_count=count.reshape(E, L),
+            counted=np.array([[np.count_nonzero(lab_all[k * P:(k + 1) * P] == c) for c in self.counted]
+                              for k in range(E)], dtype=int).reshape(E, len(self.counted)),
             visible=tot > 0,
         )
 

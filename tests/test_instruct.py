@@ -175,3 +175,197 @@ def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations(tmp_
                 att = attend(frames, copy.deepcopy(words), sentence, cfg.model, WordsConfig(), cfg.speech.known)
                 hits.append(att.choice == c.name)
     assert np.mean(hits) >= 0.9, f"{np.mean(hits):.2f} of {len(hits)}"
+
+
+# -- "put the <cup> in the <cup>": the goal formed from the words, given to MCS, acted by the arm
+def taught_put_child(strength=0.3, unlearned=()):
+    """taught_child with the put sentence's frame words ("put", "in", heard with everything: they
+    set no cup apart), without the words ``unlearned`` (never heard)."""
+    L = taught_child(strength)
+    L.add_words(["put", "in"])
+    for w in ("put", "in"):
+        L.A[0, L.words.index(w)] = 0.1
+        L._m[0, L.words.index(w)] = 1.0
+        L._B[0, L.words.index(w)] = CUP_UNITS.mean(axis=0)
+    if unlearned:
+        keep = [w for w in L.words if w not in unlearned]
+        M = WordLearner(L.cfg, tuple(L.object_ids), 1, tuple(keep))
+        rows = [L.words.index(w) for w in keep]
+        M.A[0], M._m[0], M._B[0] = L.A[0][rows], L.m[0][rows], L.B[0][rows]
+        M._m0[0], M._B0[0] = L.m0[0], L.B0[0]
+        L = M
+    return L
+
+
+_V_E = None
+
+
+def cup_V_E():
+    """(5, 3, 3) the colour, size and shape units of the five cups (ground truth, seed 7)."""
+    global _V_E
+    if _V_E is None:
+        from seriate.speech.instruction import static_frames
+        from seriate.words.perception import word_units_of
+
+        frames, _ = static_frames(instruction_config(seed=7), 7, 0.5)
+        f = frames[-1]
+        _V_E = word_units_of(f.units)[[f.object_ids.index(c) for c in CUPS]]
+    return _V_E
+
+
+def test_put_sentence_form_and_checks_before_anything_runs():
+    from seriate.speech.goal import check_put, is_put, put_phrases
+    from seriate.speech.instruction import InstructionError
+
+    table = table_of(5)
+    known = taught_put_child().words
+    words = sentence_words("Put the small red cup in the big blue cup.")
+    assert is_put(words) and not is_put(sentence_words("look at the red cup"))
+    assert put_phrases(words) == (("the", "small", "red", "cup"), ("the", "big", "blue", "cup"))
+    assert check_put(words, known, table) == put_phrases(words)
+    for sentence, message in [("put the red cup", "say where to put it"),
+                              ("put the red cup and the green cup in the blue cup", "only \"put the <cup> in the <cup>\""),
+                              ("put the red cup in", "name both cups"),
+                              ("put the red cup in the small red cup", "are the same cup"),
+                              ("put the cyan cup in the blue cup", "no cyan cup on the table")]:
+        with pytest.raises(InstructionError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            check_put(sentence_words(sentence), known, table)
+    with pytest.raises(InstructionError, match='never heard "put"'):
+        check_put(words, [w for w in known if w != "put"], table)
+
+
+def test_the_goal_comes_from_the_learned_bindings():
+    """Each phrase binds the cup its words respond on most: the colour words' (the frame words
+    pull nothing); a child whose "red" is bound to the yellow cup's features puts the yellow cup;
+    a child that never learned "red" cannot tell which cup "the red cup" is."""
+    from seriate.speech.goal import form_goal
+    from seriate.speech.instruction import InstructionError
+
+    from seriate.speech.config import SpeechConfig
+
+    V_E, known = cup_V_E(), SpeechConfig().known
+    goal, a, b = form_goal(taught_put_child(), ("the", "small", "red", "cup"), ("the", "big", "blue", "cup"),
+                           CUPS, V_E, known)
+    assert (goal.unit, goal.recipient) == (("cup0",), ("cup3",)) and goal.describe() == "cup0 into cup3"
+    assert a.words["red"]["margin"] > known and abs(a.words["the"]["response"]) < 1e-9
+    assert a.margin >= known and b.runner_up == "cup4"  # "big" pulls to both big cups, "blue" to cup3
+    swapped = taught_put_child()
+    r, y = swapped.words.index("red"), swapped.words.index("yellow")
+    swapped.A[0, [r, y]] = swapped.A[0, [y, r]]
+    swapped._B[0, [r, y]] = swapped.B[0, [y, r]]
+    goal, _a, _b = form_goal(swapped, ("the", "red", "cup"), ("the", "green", "cup"), CUPS, V_E, known)
+    assert goal.describe() == "cup1 into cup2"
+    with pytest.raises(InstructionError, match='cannot tell which cup "the red cup" is'):
+        form_goal(taught_put_child(unlearned=("red",)), ("the", "red", "cup"), ("the", "green", "cup"), CUPS, V_E, known)
+    with pytest.raises(InstructionError, match="bind the same cup"):  # (the CLI's grammar check refuses it first)
+        form_goal(swapped, ("the", "red", "cup"), ("the", "small", "red", "cup"), CUPS, V_E, known)
+
+
+@pytest.fixture
+def put_child_file(tmp_path):
+    path = tmp_path / "put_child.json"
+    taught_put_child().save(path)
+    return path
+
+
+@pytest.mark.parametrize("sentence,message,looks", [
+    ("", "the sentence is empty", False),
+    ("fetch me a wug", "knows none of the words", False),
+    ("put the wug in the blick", 'cannot tell which cup "the wug" is', True),
+    ("put the cyan cup in the red cup", "no cyan cup on the table", False),
+    ("put the big red cup in the green cup", "no big red cup on the table", False),
+    ("put the red cup in the red cup", "are the same cup", False),
+    ("put the red cup in the cup", 'cannot tell which cup "the cup" is', True),
+])
+def test_put_bad_input_is_one_line_exit_2_and_nothing_moves(put_child_file, tmp_path, capsys, monkeypatch,
+                                                              sentence, message, looks):
+    """Bad input: one line, exit 2, the arm never acts and nothing is written; what the table can
+    check is refused before any scene is built, what needs the child's eyes after it has looked."""
+    import seriate.episode
+    import seriate.speech.instruction as instruction
+
+    def no_imitation(*a, **k):
+        raise AssertionError("the child acted")
+    monkeypatch.setattr(seriate.episode, "imitate", no_imitation)
+    looked = []
+    real = instruction.reach_frames
+    monkeypatch.setattr(instruction, "reach_frames", lambda *a, **k: looked.append(1) or real(*a, **k))
+    out = tmp_path / "run"
+    assert exit_code(["instruct", "--child", str(put_child_file), sentence, "--cups", "3", "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+    assert bool(looked) == looks and not out.exists()
+
+
+def test_put_the_named_cup_in_the_named_cup_with_the_arm(put_child_file, tmp_path, capsys):
+    """End to end, 3 cups, ground truth: the goal from the words, MCS and the arm build the named
+    pair, judged from the world state; deterministic (the same run twice)."""
+    from seriate.commands.instruct import instruct_put
+
+    out = tmp_path / "run"
+    sentence = "put the small red cup in the big green cup"
+    assert main(["instruct", "--child", str(put_child_file), sentence, "--cups", "3", "--seed", "1",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "the goal it formed: cup0 (red) in cup2 (green)" in text and "world shows the pair" in text
+    res = json.loads((out / "instruct.json").read_text())
+    assert res["goal"] == {"moved": "cup0", "recipient": "cup2", "described": "cup0 into cup2"}
+    assert res["built"] is True and res["goal_named"] is True
+    final = res["final_state"]
+    cups = final["cups"]  # the world says so
+    assert cups["cup0"]["parent"] == "cup2" and cups["cup0"]["relation"] == "inside" and cups["cup1"]["parent"] is None
+    assert [c["words"] for c in res["commands"]] == ["shape the hand", "grasp cup0", "carry cup0 to cup2"]
+    assert (out / "fig3_attention.png").exists() and (out / "fig5_timeline.png").exists()
+    again = instruct_put(instruction_config(seed=1, cups=3), WordLearner.load(put_child_file, WordsConfig()),
+                         sentence, 1)
+    assert again.built and [round(c.t, 3) for c, _ok, _p in again.episode.commands] == [c["t"] for c in res["commands"]]
+    assert json.loads(json.dumps(again.episode.final.to_dict())) == final
+
+
+# -- issue 16's put acceptance (the same 10 narrated 5-cup demonstrations, 20 new layouts): SERIATE_ACCEPTANCE=1
+PUT_LAYOUTS = range(1100, 1120)  # layouts never tuned on (tuning: child of demonstrations 900-909, layouts 900-909)
+PAIR_SEED = 16  # the seeded order of the ten (smaller, bigger) pairs of five cups, each named twice
+
+
+def put_pairs(n_layouts: int, n_cups: int = 5, seed: int = PAIR_SEED) -> list[tuple[int, int]]:
+    """The pairs named, fairly: every (smaller, bigger) pair of cups (every size and colour as
+    moved cup and as recipient) in a seeded order, repeated to fill ``n_layouts``."""
+    pairs = [(a, b) for a in range(n_cups) for b in range(n_cups) if a < b]
+    order = [pairs[i] for i in np.random.default_rng(seed).permutation(len(pairs))]
+    return (order * (n_layouts // len(pairs) + 1))[:n_layouts]
+
+
+def put_sentence_for(a, b, table) -> str:
+    """"put the red cup in the blue cup": the caretaker's put sentence (its cups by colour)."""
+    return f"put the {a.colour} cup in the {b.colour} cup"
+
+
+@pytest.mark.skipif(not os.environ.get("SERIATE_ACCEPTANCE"),
+                    reason="10 narrated demonstrations and 20 put instructions with the arm: set SERIATE_ACCEPTANCE=1")
+def test_acceptance_put_the_named_cup_in_the_named_cup_after_ten_narrated_demonstrations(tmp_path):
+    from seriate.commands.instruct import instruct_put
+    from seriate.config import load_config
+    from seriate.episode import Timings, demonstrate
+    from seriate.speech.instruction import InstructionError
+
+    words = None
+    strategies = ("seriation", "pairing", "pot", "subassembly")
+    for k, seed in enumerate(TRAIN_SEEDS):
+        cfg = load_config(None, {"world.n_cups": 5, "demo.strategy": strategies[k % 4], "world.seed": seed,
+                                 "camera.source": "ground_truth"})
+        words = demonstrate(cfg, seed, Timings(), watch=True, listen=True, words=words).lexicon
+    words.save(tmp_path / "child.json")
+    table = table_of(5)
+    built, bound = [], []
+    for seed, (a, b) in zip(PUT_LAYOUTS, put_pairs(len(PUT_LAYOUTS))):
+        sentence = put_sentence_for(table[a], table[b], table)
+        try:
+            r = instruct_put(instruction_config(seed=seed), WordLearner.load(tmp_path / "child.json", WordsConfig()),
+                             sentence, seed)
+        except InstructionError:  # the child could not bind a phrase: it did nothing
+            built.append(False)
+            bound.append(False)
+            continue
+        built.append(bool(r.built))
+        bound.append(bool(r.goal_named))
+    assert np.mean(built) >= 0.8, f"built {sum(built)} of {len(built)} (goal bound to the named cups {sum(bound)})"

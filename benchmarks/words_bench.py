@@ -7,10 +7,14 @@ and 18 tests, 30 ticks/s), run as one child (``seriate.words.child``'s path): pe
   state (``stimuli.ground_truth_display``, as a frame source does every frame);
 - **perception**: the model's attention and object recognition on it (``ChildPerception``:
   ``seriate.model``'s ``Attention`` and ``ObjectRecognition``), there for the cup task anyway;
-- **learner**: the word learner's own work (``WordLearner.hear`` and ``step``).
+- **learner**: the word learner's own work (``WordLearner.hear`` and ``step``; one child's step
+  queues what its tick needs and runs the queued ticks in order every 64 ticks or when its state
+  is read: those runs are inside the timed steps, and the last one is timed as ``flush``).
 
 ``ratio`` = learner / frames (target 0.10), both as CPU time of this process (the machine is
-shared: ``time.process_time``). ``--full`` also times a whole ground-truth run, 50 subjects in
+shared: ``time.process_time``). Each of the three is timed by one pair of clock reads per tick,
+and each interval holds the same clock overhead (``timer_us_per_tick``: an empty interval,
+~1.3 us); it is not subtracted from ``ratio``, which charges it to both. ``--full`` also times a whole ground-truth run, 50 subjects in
 each of the three conditions, as ``seriate words yu-smith`` runs it (its cohort path; target
 under 120 s on one core). The last line is one JSON object.
 
@@ -71,10 +75,22 @@ def one_subject() -> dict:
             clock["learner"] += c3 - c2
             ticks += 1
             t += dt
+    c0 = time.process_time()
+    learner.flush()  # the ticks still queued (one child's step runs its ticks in batches)
+    clock["learner"] += time.process_time() - c0
     return {"ticks": ticks, **{k: round(v, 3) for k, v in clock.items()},
             "learner_us_per_tick": round(1e6 * clock["learner"] / ticks, 1),
             "frames_us_per_tick": round(1e6 * clock["frames"] / ticks, 1),
             "perception_us_per_tick": round(1e6 * clock["perception"] / ticks, 1)}
+
+
+def timer_overhead(n: int = 20000) -> float:
+    """[us] the CPU time an empty interval of two process_time reads measures."""
+    tot = 0.0
+    for _ in range(n):
+        c0 = time.process_time()
+        tot += time.process_time() - c0
+    return 1e6 * tot / n
 
 
 def full_run() -> dict:
@@ -93,6 +109,7 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
     r = one_subject()
+    r["timer_us_per_tick"] = round(timer_overhead(), 2)
     ratio = r["learner"] / r["frames"]
     print(f"one 4x4 subject, {r['ticks']} ticks: frames {r['frames']:.2f} s, the model's perception "
           f"{r['perception']:.2f} s, the word learner {r['learner']:.2f} s (CPU)")

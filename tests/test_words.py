@@ -260,6 +260,37 @@ def test_one_child_learns_as_a_child_of_a_cohort():
         np.testing.assert_allclose(getattr(one, name)[0], getattr(two, name)[1], rtol=1e-12, atol=1e-15)
 
 
+
+def test_one_childs_queued_ticks_are_its_ticks_run_one_by_one():
+    """One child's step queues its ticks and runs them in batches: read after every tick (each
+    read runs the queue) or only at the end, the learner is the same bit for bit, through words
+    heard, displays changing mid-batch, ticks without focus or learning and new objects."""
+    cfg = WordsConfig()
+    objects = novel_objects(5, np.random.default_rng(11))
+    ids = tuple(o.name for o in objects[:4])
+    every, end = (WordLearner(cfg, ids, 1, ("a", "b", "c")) for _ in range(2))
+    rng = np.random.default_rng(3)
+    t = 0.0
+    for k in range(400):
+        shown = [[0, 1], [2, 3], [1, 2, 3], [0, 1]][k // 100]
+        fr = ground_truth_display(objects[:4], shown, t)
+        focus = np.zeros((1, 4))
+        if k % 7:
+            focus[0, rng.choice(np.flatnonzero(fr.visible))] = 1.0
+        V_E, V_OR = fr.units[None][:, :, (0, 3, 4), :], rng.uniform(0.8, 0.95, (1, 4))
+        for L in (every, end):
+            if k % 45 == 5:
+                L.hear(np.array([k % 3]), t)
+            if k == 250:
+                L.add_objects([objects[4].name])  # a new object unit mid-stream
+            L.step(t, 1 / 30 if k % 50 else 1 / 15, 0.99, focus, V_OR, V_E, learn=k % 11 != 0)
+        assert every.V.shape == (1, 3)  # runs its queue
+        t += 1 / 30
+    assert end._queue
+    for name in ("V", "A", "m", "B", "m0", "B0"):
+        np.testing.assert_array_equal(getattr(end, name), getattr(every, name))
+    assert every.A.max() > 0.0
+
 def test_a_weakly_bound_word_gives_no_top_down_cue():
     """V^T = H(R, theta) (eq. 15's threshold, words.recall_threshold): below theta, no cue."""
     theta = WordsConfig().recall_threshold

@@ -74,7 +74,8 @@ class WordLearner:
         self.S = S
         self.object_ids: list[str] = []
         self.words: list[str] = []
-        self.A = np.zeros((S, 0, 0))  # word -> OR unit associations
+        self._queue: list = []  # one child's ticks not yet run (step), run in order by _run()
+        self._A = np.zeros((S, 0, 0))  # word -> OR unit associations (A)
         self._m = np.zeros((S, 0))  # cumulated co-activity of each word with the focus [s]
         self._B = np.zeros((S, 0, _NU))  # co-activity of each word with each feature-value unit [s]
         self._m0 = np.zeros(S)  # [s] time the child attended anything
@@ -84,13 +85,16 @@ class WordLearner:
         self._C = np.zeros((S, 0, 0))  # [s] word x object
         self._C0 = np.zeros((S, 0))  # [s] object
         self._U = np.zeros((S, 0, _NF * 3))  # the external units they were accumulated with
-        self._views = None  # one child's per-column views of A and C (_step_one)
+        self._views = None  # one child's per-column views of A (_run)
         self._units_seen, self._units_ok = b"", set()  # one child's last V_E bytes; (column, slot)s equal to _U
         # one child's co-activity not yet in C: per object, sum V over its ticks, their dt and number
         self._sumV_one, self._dt_one, self._n_one = np.zeros((0, 0)), [], []
-        self.V = np.zeros((S, 0))  # word units
+        self._V = np.zeros((S, 0))  # word units (V)
         self.heard_until = np.zeros((S, 0))  # [s]
-        self._hearing_until = -np.inf  # [s] the latest heard_until: no word is heard after it
+        # h of eq. 14's form, (t < heard_until) as 0/1, kept while t stays in [_h_from, _h_until)
+        # (between two ends of hearing; hear() invalidates it); _h_any: some word is heard
+        self._h, self._h_from, self._h_until, self._h_any = np.zeros((S, 0)), np.inf, -np.inf, False
+        self._V_zero = True  # every word unit exactly 0 (at rest): decaying it changes nothing
         self.add_objects(object_ids)
         self.add_words(words)
 
@@ -99,16 +103,18 @@ class WordLearner:
         """Word units for new word forms; returns the indices of ``words``."""
         new = [w for w in dict.fromkeys(words) if w not in self.words]
         if new:
+            self._run()
             self._flush_one(range(len(self._n_one)))
             k = len(new)
             S, n = self.S, len(self.object_ids)
             self.words += new
-            self.A = np.concatenate([self.A, np.zeros((S, k, n))], axis=1)
+            self._A = np.concatenate([self._A, np.zeros((S, k, n))], axis=1)
             self._B = np.concatenate([self._B, np.zeros((S, k, _NU))], axis=1)
             self._m = np.concatenate([self._m, np.zeros((S, k))], axis=1)
             self._C = np.concatenate([self._C, np.zeros((S, k, n))], axis=1)
-            self.V = np.concatenate([self.V, np.zeros((S, k))], axis=1)
+            self._V = np.concatenate([self._V, np.zeros((S, k))], axis=1)
             self.heard_until = np.concatenate([self.heard_until, np.full((S, k), -np.inf)], axis=1)
+            self._h_until = -np.inf
             self._resize_one()
         return [self.words.index(w) for w in words]
 
@@ -116,10 +122,11 @@ class WordLearner:
         """Columns for new object units; returns the column of each of ``object_ids``."""
         new = [o for o in dict.fromkeys(object_ids) if o not in self.object_ids]
         if new:
+            self._run()
             self._flush_one(range(len(self._n_one)))
             self.object_ids += new
             S, k = self.S, len(new)
-            self.A = np.concatenate([self.A, np.zeros((S, len(self.words), k))], axis=2)
+            self._A = np.concatenate([self._A, np.zeros((S, len(self.words), k))], axis=2)
             self._C = np.concatenate([self._C, np.zeros((S, len(self.words), k))], axis=2)
             self._C0 = np.concatenate([self._C0, np.zeros((S, k))], axis=1)
             self._U = np.concatenate([self._U, np.full((S, k, _NF * 3), np.nan)], axis=1)
@@ -127,18 +134,27 @@ class WordLearner:
         return np.array([self.object_ids.index(o) for o in object_ids], int)
 
     def _resize_one(self) -> None:
-        """One child's per-object sums (_step_one) for the current words and objects, all folded."""
+        """One child's per-object sums (_run) for the current words and objects, all folded."""
         n, W = len(self.object_ids), len(self.words)
         self._sumV_one = np.zeros((n, W))
+        self._sumV_rows = list(self._sumV_one)  # its rows as views
         self._dt_one, self._n_one = [0.0] * n, [0] * n
+        self._incr = np.zeros(W)  # one child's association increment (preallocated)
+        self._last = None  # one child's last (column, focus) whose units were checked
 
     # --- hearing and learning ---------------------------------------------------------------
     def start_episode(self) -> None:
         """A new episode, on a clock of its own: the word units at rest, nothing being heard (as
         in a child loaded from its file; an earlier episode's ``heard_until`` is on its clock)."""
-        self.V[:] = 0.0
+        self.rest()
         self.heard_until[:] = -np.inf
-        self._hearing_until = -np.inf
+        self._h_until = -np.inf
+
+    def rest(self) -> None:
+        """The word units at rest (V = 0), as between the trials of a test."""
+        self._run()
+        self._V[:] = 0.0
+        self._V_zero = True
 
     def hear(self, word_index: np.ndarray, t: float) -> None:
         """Child s hears word ``word_index[s]`` from ``t`` [s] (-1: child s hears nothing)."""
@@ -146,7 +162,45 @@ class WordLearner:
         s = np.flatnonzero(word_index >= 0)
         self.heard_until[s, word_index[s]] = t + self.cfg.word_duration
         if len(s):
-            self._hearing_until = max(self._hearing_until, t + self.cfg.word_duration)
+            self._h_until = -np.inf  # h is recomputed at the next step
+
+    def _hearing(self, t: float) -> bool:
+        """h = (t < heard_until) for the step at ``t``, recomputed only when t leaves the interval
+        where it stays the same (a word's end of hearing) or a word was heard; True if some h = 1.
+        (``_h`` is replaced, never written in place: a queued tick keeps the h it was heard with.)"""
+        if not self._h_from <= t < self._h_until:
+            hu = self.heard_until
+            on = t < hu
+            self._h = on.astype(float)
+            self._h_row = self._h[0]
+            self._h_any = bool(on.any())
+            self._h_from = float(hu[~on].max(initial=-np.inf))
+            self._h_until = float(hu[on].min(initial=np.inf))
+        return self._h_any
+
+    @property
+    def V(self) -> np.ndarray:
+        """(S, W) the word units."""
+        if self._queue:
+            self._run()
+        return self._V
+
+    @V.setter
+    def V(self, value: np.ndarray) -> None:
+        self._run()
+        self._V, self._V_zero = value, False
+
+    @property
+    def A(self) -> np.ndarray:
+        """(S, W, n) the word -> OR unit associations."""
+        if self._queue:
+            self._run()
+        return self._A
+
+    @A.setter
+    def A(self, value: np.ndarray) -> None:
+        self._run()
+        self._A = value
 
     def step(self, t: float, dt: float, tau: float, V_SA_O: np.ndarray, V_OR: np.ndarray,
              V_E: np.ndarray, columns: np.ndarray | None = None, learn: bool = True) -> None:
@@ -154,16 +208,45 @@ class WordLearner:
 
         V_SA_O, V_OR: (S, n') of the perceived objects; V_E: (S, n', 3, 3); ``columns`` maps
         them to the learner's object units (default: the same order).
+
+        One child (S = 1) queues what the tick needs of its arguments (h, the focus, its V^OR, its
+        external units if they changed) and :meth:`_run` runs the queued ticks in order, the same
+        operations on the same values as tick by tick (bit-identical), in a loop of their own,
+        when 64 are queued or anything reads the learner's state (V, A, m, B, ...; :meth:`flush`).
         """
-        V = self.V  # eq. 14's form, in place: V = F_mem(h + tau V), h = 1 while heard
-        np.multiply(V, tau, out=V)
-        if t < self._hearing_until:  # else h = 0 for every word
-            np.add(V, t < self.heard_until, out=V)
-        np.tanh(V, out=V)
-        if not learn or not self.words:
+        if self.S == 1:  # one child: what the tick needs of its arguments, queued (_run runs it)
+            hearing = self._h_any if self._h_from <= t < self._h_until else self._hearing(t)
+            h = self._h_row if hearing else None
+            c = f = -1
+            o, x = 0.0, None
+            if learn and self.words:
+                f = int(V_SA_O.argmax())  # the focus (eq. 6)
+                if V_SA_O.item(f) > 0:
+                    c = f if columns is None else int(columns[f])
+                    o = V_OR.item(f)
+                    units = V_E.tobytes()  # all the perceived objects' external units (C order)
+                    if units != self._units_seen:  # the objects' units changed since the last tick
+                        self._units_seen, self._units_ok, self._last = units, set(), None
+                    if (c, f) != self._last:
+                        if (c, f) not in self._units_ok:  # compare with the units gathered so far
+                            x = V_E[0, f].reshape(-1).copy()
+                            self._units_ok.add((c, f))
+                        self._last = (c, f)
+            q = self._queue
+            q.append((dt, tau, h, c, o, x))
+            if len(q) >= 64:
+                self._run()
             return
-        if self.S == 1:  # one child: the same rule on views (a few small operations per tick)
-            self._step_one(dt, V_SA_O, V_OR, V_E, columns)
+        V = self._V  # eq. 14's form, in place: V = F_mem(h + tau V), h = 1 while heard
+        if self._hearing(t):
+            np.multiply(V, tau, out=V)
+            np.add(V, self._h, out=V)
+            np.tanh(V, out=V)
+            self._V_zero = False
+        elif not self._V_zero:  # at rest (every V exactly 0) and nothing heard: V stays 0
+            np.multiply(V, tau, out=V)
+            np.tanh(V, out=V)
+        if not learn or not self.words:
             return
         has = V_SA_O.max(axis=1) > 0
         if not has.any():
@@ -171,10 +254,10 @@ class WordLearner:
         s = np.flatnonzero(has)
         f = np.argmax(V_SA_O[s], axis=1)  # the focus (eq. 6)
         col = f if columns is None else np.asarray(columns)[f]
-        V = self.V[s]  # (s, W)
-        A_f = self.A[s, :, col]  # (s, W)
+        V = V[s]  # (s, W)
+        A_f = self._A[s, :, col]  # (s, W)
         err = V_OR[s, f] - np.einsum("sw,sw->s", V, A_f)  # what the active words do not yet explain
-        self.A[s, :, col] = A_f + self.cfg.eta * dt * V * err[:, None]
+        self._A[s, :, col] = A_f + self.cfg.eta * dt * V * err[:, None]
         x = V_E[s, f].reshape(len(s), _NF * 3)  # the attended object's colour, size, shape units
         stale = ~np.all(self._U[s, col] == x, axis=1)  # its units changed: fold what it gathered
         if stale.any():
@@ -183,37 +266,53 @@ class WordLearner:
         self._C[s, :, col] += V * dt  # co-activity this tick [s]
         self._C0[s, col] += dt
 
-    def _step_one(self, dt: float, V_SA_O: np.ndarray, V_OR: np.ndarray, V_E: np.ndarray, columns) -> None:
-        """step() of one child: V_SA_O, V_OR (1, n'), V_E (1, n', 3, 3), with as few numpy calls
-        per tick as the rule allows: per-column views of A kept while A stays the same, the
-        co-activity summed per object as sum V (times its dt when folded: dt sum V, not sum dt V,
-        equal to rounding), and the external units compared as bytes."""
-        f = int(V_SA_O.argmax())  # the focus (eq. 6)
-        if not V_SA_O[0, f] > 0:
+    def flush(self) -> None:
+        """Run the ticks still queued (reading V, A or anything learned does it too)."""
+        self._run()
+
+    def _run(self) -> None:
+        """step() of one child, second half: the queued ticks in order. Per tick: eq. 14's form on
+        the word units, and for the attended object's column c eq. 11's error rule on A's column
+        (a kept view) and the co-activity summed per object as sum V (times its dt when folded:
+        dt sum V, not sum dt V, equal to rounding); no work where it is exactly zero (word units
+        at rest and nothing heard: V stays 0 and the increments are 0)."""
+        q = self._queue
+        if not q:
             return
-        c = f if columns is None else int(columns[f])
+        self._queue = []
         views = self._views
-        if views is None or views[0] is not self.A or views[1] is not self.V:
-            views = self._views = (self.A, self.V, self.V[0], [self.A[0, :, l] for l in range(len(self.object_ids))])
-        V, A = views[2], views[3][c]
-        A += (self.cfg.eta * dt * (float(V_OR[0, f]) - float(V.dot(A)))) * V  # eq. 11's error rule, in place
-        units = V_E.tobytes()  # all the perceived objects' external units (C order)
-        if units != self._units_seen:  # the objects' units changed since the last tick
-            self._units_seen, self._units_ok = units, set()
-        if (c, f) not in self._units_ok:
-            x = V_E[0, f].reshape(-1)
-            if not (self._U[0, c] == x).all():  # its units changed: fold what it gathered
+        if views is None or views[0] is not self._A or views[1] is not self._V:
+            views = self._views = (self._A, self._V, self._V[0], [self._A[0, :, l] for l in range(len(self.object_ids))])
+        V, cols, incr, rows, U = views[2], views[3], self._incr, self._sumV_rows, self._U[0]
+        eta, dt_one, n_one = self.cfg.eta, self._dt_one, self._n_one
+        multiply, add, tanh = np.multiply, np.add, np.tanh
+        for dt, tau, h, c, o, x in q:
+            if h is not None:  # V = F_mem(h + tau V), in place
+                multiply(V, tau, out=V)
+                add(V, h, out=V)
+                tanh(V, out=V)
+                self._V_zero = False
+            elif not self._V_zero:
+                multiply(V, tau, out=V)
+                tanh(V, out=V)
+            if c < 0:
+                continue
+            if x is not None and not (U[c] == x).all():  # its units changed: fold what it gathered
                 self._fold(np.zeros(1, int), np.array([c]))
-                self._U[0, c] = x
-            self._units_ok.add((c, f))
-        if dt != self._dt_one[c]:
-            self._flush_one((c,))
-            self._dt_one[c] = dt
-        self._sumV_one[c] += V  # co-activity this tick, / dt
-        self._n_one[c] += 1
+                U[c] = x
+            if dt != dt_one[c]:
+                self._flush_one((c,))
+                dt_one[c] = dt
+            n_one[c] += 1
+            if self._V_zero:
+                continue
+            A = cols[c]  # A += eta dt (V^OR - V.A) V
+            multiply(V, eta * dt * (o - float(V.dot(A))), out=incr)
+            add(A, incr, out=A)
+            add(rows[c], V, out=rows[c])  # co-activity this tick, / dt
 
     def _flush_one(self, cols) -> None:
-        """One child: add the co-activity and attended time summed in _step_one to C and C0."""
+        """One child: add the co-activity and attended time summed in _run to C and C0."""
         for l in cols:
             if self._n_one[l]:
                 self._C[0, :, l] += self._dt_one[l] * self._sumV_one[l]
@@ -223,7 +322,7 @@ class WordLearner:
 
     def _fold(self, s: np.ndarray, col: np.ndarray) -> None:
         """B_wu += C_wl a_u(l), m_w += C_wl (and B0, m0) for children s at object units col (one
-        column per child), then C = 0 there."""
+        column per child), then C = 0 there (the queued ticks run first, unless _run folds)."""
         if self.S == 1:
             self._flush_one(col)
         ok = np.all(np.isfinite(self._U[s, col]), axis=1)
@@ -241,6 +340,7 @@ class WordLearner:
 
     def fold(self) -> None:
         """Fold all the co-activity gathered per object into the feature-value sums."""
+        self._run()
         rows = np.arange(self.S)
         for l in range(len(self.object_ids)):
             self._fold(rows, np.full(self.S, l))

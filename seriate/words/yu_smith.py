@@ -191,7 +191,7 @@ def run_condition(condition: str, N: int, K: int, seed: int, source: str = "grou
             alts = [sub.tests[q][1] for sub in subjects]
             perception.set_displays([frame(s, a, t) for s, a in enumerate(alts)])
             word = np.array([sub.tests[q][0] for sub in subjects])
-            learner.V[:] = 0.0
+            learner.rest()  # the word units at rest before each test word
             learner.hear(word, t)
             referents = learner.referents(perception.V_E, np.arange(n))  # (N, W, n), static display
             dwell = np.zeros((N, n))

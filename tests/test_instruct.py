@@ -323,7 +323,9 @@ def test_put_the_named_cup_in_the_named_cup_with_the_arm(put_child_file, tmp_pat
 
 
 # -- issue 16's put acceptance (the same 10 narrated 5-cup demonstrations, 20 new layouts): SERIATE_ACCEPTANCE=1
-PUT_LAYOUTS = range(1100, 1120)  # layouts never tuned on (tuning: child of demonstrations 900-909, layouts 900-909)
+# layouts never tuned on (tuning: child of demonstrations 900-909, layouts 900-909); 1100-1119 were
+# the first acceptance run's (12 of 20, docs/speech.md), before the phrase bound the cup it names
+PUT_LAYOUTS = range(1200, 1220)
 PAIR_SEED = 16  # the seeded order of the ten (smaller, bigger) pairs of five cups, each named twice
 
 
@@ -362,10 +364,13 @@ def test_acceptance_put_the_named_cup_in_the_named_cup_after_ten_narrated_demons
         try:
             r = instruct_put(instruction_config(seed=seed), WordLearner.load(tmp_path / "child.json", WordsConfig()),
                              sentence, seed)
-        except InstructionError:  # the child could not bind a phrase: it did nothing
+        except InstructionError as exc:  # the child could not bind a phrase: it did nothing
+            print(seed, sentence, "refused:", exc)
             built.append(False)
             bound.append(False)
             continue
         built.append(bool(r.built))
         bound.append(bool(r.goal_named))
+        print(seed, sentence, "goal", r.goal.describe(), "bound" if r.goal_named else "NOT bound",
+              "built" if r.built else "NOT built", r.episode.actions_text(), r.episode.error)
     assert np.mean(built) >= 0.8, f"built {sum(built)} of {len(built)} (goal bound to the named cups {sum(bound)})"

@@ -8,16 +8,18 @@ word learner. Each phrase's words, their units at 1, respond on every cup the ch
 (``WordLearner.referents``: the OR association plus the feature match on the cup's colour, size
 and shape units, each word weighted by its learned selectivity, :func:`seriate.words.child.word_weights`:
 the response ``R_l = sum_w c_w (A_wl + feature match)`` that gives the cue V^T_word of eq. 4 in
-``seriate instruct "look at ..."``). The phrase binds the cup it responds on most, when one of
-its words is the child's own name for that cup: the word the child would say for it
-(``speech.describer.cup_names``: of all its words, the one whose response on the cup exceeds its
-response on every other cup by the largest margin, at least ``speech.known``). The child
-understands a phrase as it would speak it; else it cannot tell which cup is meant. (A margin of
-``speech.known`` on the weighted response itself was tried first, tuning seeds 900-909: the
-selectivity weights scale the response down, so "red", weight 0.12, response 0.24 on the red cup
-against 0.12 on the purple one, fell below it and "the red cup" was refused in 4 of 10 layouts
-although it picked the red cup; "the" and "cup", whose responses differ a little over the cups,
-are never the child's name for a cup.)
+``seriate instruct "look at ..."``). The phrase binds the cup one of its words *names* for the
+child: the word the child would itself say for that cup (``speech.describer.cup_names``: of all
+its words, the one whose response on the cup exceeds its response on every other cup by the
+largest margin, at least ``speech.known``); the child understands a phrase as it would speak it.
+Of several cups named in one phrase, the weighted response picks; a phrase that names no cup
+the child sees cannot be told apart. (Two rules were tried first, each failing in a different
+way: the weighted response's winner with a margin of ``speech.known`` refused "the red cup" in
+4 of 10 tuning layouts (child of 900-909) although it picked the red cup, the weights scaling
+the response below the margin; its winner when one of the phrase's words named it passed those
+10 of 10 but failed the acceptance child (100-109) on "the red cup" in every layout: its "red"
+weighs 0.07, and "the" and "cup", heard with everything, still pull more towards the purple cup
+than "red" does towards the red one: docs/speech.md.)
 
 The two bound cups become one target state, the moved cup inside the recipient: a
 ``retrieval.Goal`` whose unit and recipient are the child's own object units of those cups (as
@@ -116,8 +118,10 @@ class Binding:
 def bind_phrase(learner, phrase: tuple[str, ...], cups: list[str], V_E: np.ndarray, weight: np.ndarray,
                 names: dict[str, str]) -> Binding:
     """The cup of ``cups`` (the child's object ids, external units V_E (n, 3, 3) as it saw them)
-    that the words of ``phrase`` respond on most; InstructionError unless a word of the phrase
-    is ``names[cup]``, the child's own name for it (:func:`seriate.speech.describer.cup_names`)."""
+    that a word of ``phrase`` names in the child's own lexicon (``names``, cup -> the word it
+    would say for it: :func:`seriate.speech.describer.cup_names`); of several such cups, the one
+    the phrase's selectivity-weighted response is largest on. InstructionError when no word of
+    the phrase names a cup the child sees."""
     said = " ".join(phrase)
     idx = [learner.words.index(w) for w in dict.fromkeys(phrase) if w in learner.words]
     if not idx:
@@ -125,25 +129,24 @@ def bind_phrase(learner, phrase: tuple[str, ...], cups: list[str], V_E: np.ndarr
     columns = learner.add_objects(cups)
     ref = learner.referents(np.asarray(V_E, float)[None], columns)[0]  # (W, n): A_wl + feature match
     part = weight[idx, None] * ref[idx]  # (k, n) each word's pull, c_w (A_wl + match)
-    R = part.sum(axis=0)
-    order = np.argsort(-R, kind="stable")
-    best = int(order[0])
-    second = int(order[1]) if len(order) > 1 else None
+    R = part.sum(axis=0)  # the response that gives the look instruction's cue V^T_word
+    named = [j for j, c in enumerate(cups) if names.get(c) in phrase]
+    if not named:
+        top = int(np.argmax(R))
+        raise InstructionError(f"the child cannot tell which cup \"{said}\" is: none of its words is the "
+                               f"child's name for a cup it sees (they respond most on {cups[top]}, {R[top]:.3f}, "
+                               f"whose name is {names.get(cups[top], 'none')!r})")
+    best = max(named, key=lambda j: R[j])
+    rest = [j for j in range(len(cups)) if j != best]
+    second = max(rest, key=lambda j: R[j]) if rest else None
     margin = float(R[best] - R[second]) if second is not None else float(R[best])
     per_word = {}
     for k, w in zip(idx, part):
         others = np.delete(w, best)
         per_word[learner.words[k]] = {"weight": round(float(weight[k]), 4), "response": round(float(w[best]), 5),
                                       "margin": round(float(w[best] - (others.max() if others.size else 0.0)), 5)}
-    binding = Binding(phrase, cups[best], {c: float(r) for c, r in zip(cups, R)}, margin,
-                      cups[second] if second is not None else None, per_word, names.get(cups[best]))
-    if names.get(cups[best]) not in phrase:
-        said_names = ", ".join(f"{c} \"{w}\"" for c, w in names.items() if w in phrase)
-        raise InstructionError(f"the child cannot tell which cup \"{said}\" is: its words respond most on "
-                               f"{cups[best]} ({R[best]:.3f}; next {cups[second]} {R[second]:.3f}), which none of them "
-                               f"names for it (its name: {names[cups[best]] if cups[best] in names else 'none'}"
-                               f"{'; the phrase names ' + said_names if said_names else ''})")
-    return binding
+    return Binding(phrase, cups[best], {c: float(r) for c, r in zip(cups, R)}, margin,
+                   cups[second] if second is not None else None, per_word, names[cups[best]])
 
 
 def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list[str], V_E: np.ndarray,

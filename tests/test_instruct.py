@@ -224,7 +224,8 @@ def test_put_sentence_form_and_checks_before_anything_runs():
     assert put_phrases(words) == (("the", "small", "red", "cup"), ("the", "big", "blue", "cup"))
     assert check_put(words, known, table) == put_phrases(words)
     for sentence, message in [("put the red cup", "say where to put it"),
-                              ("put the red cup and the green cup in the blue cup", "only \"put the <cup> in the <cup>\""),
+                              ("put the red cup and the green cup in the blue cup",
+                               "only \"put the <cup> in the <cup>\""),
                               ("put the red cup in", "name both cups"),
                               ("put the red cup in the small red cup", "are the same cup"),
                               ("put the cyan cup in the blue cup", "no cyan cup on the table")]:
@@ -256,7 +257,8 @@ def test_the_goal_comes_from_the_learned_bindings():
     goal, _a, _b = form_goal(swapped, ("the", "red", "cup"), ("the", "green", "cup"), CUPS, V_E, known)
     assert goal.describe() == "cup1 into cup2"
     with pytest.raises(InstructionError, match='cannot tell which cup "the red cup" is'):
-        form_goal(taught_put_child(unlearned=("red",)), ("the", "red", "cup"), ("the", "green", "cup"), CUPS, V_E, known)
+        form_goal(taught_put_child(unlearned=("red",)), ("the", "red", "cup"), ("the", "green", "cup"), CUPS, V_E,
+                  known)
     with pytest.raises(InstructionError, match="bind the same cup"):  # (the CLI's grammar check refuses it first)
         form_goal(swapped, ("the", "red", "cup"), ("the", "small", "red", "cup"), CUPS, V_E, known)
 

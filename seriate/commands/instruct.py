@@ -40,7 +40,8 @@ MODEL = "mcs"  # the retrieval model the goal from words is given to (multiple c
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("sentence", help='what the child hears, e.g. "look at the small red cup" or "put the small red cup in the big blue cup"')
+    parser.add_argument("sentence", help='what the child hears, e.g. "look at the small red cup" or '
+                                         '"put the small red cup in the big blue cup"')
     parser.add_argument("--child", required=True, metavar="FILE",
                         help="the child's learned words (seriate demo --child FILE)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the new random layout (default 0)")
@@ -111,6 +112,8 @@ def listen_seconds(words, words_cfg) -> float:
 def instruct_put(cfg, learner, sentence: str, seed: int, timings=None) -> PutResult:
     """The child in a new layout from ``seed`` hears the put ``sentence``, forms its goal from the
     words it knows and acts (InstructionError for bad input, raised before the arm moves)."""
+    import copy
+
     from ..episode import Timings, imitate
     from ..imitation.learning import Learned
     from ..imitation.perception import SignatureMemory
@@ -133,8 +136,6 @@ def instruct_put(cfg, learner, sentence: str, seed: int, timings=None) -> PutRes
     cups = memory.cups()
     ids = list(memory.object_ids)
     V_E = memory.mean()[[ids.index(c) for c in cups]].reshape(len(cups), 3, 3)  # colour, size, shape units
-    import copy
-
     att = attend(frames, copy.deepcopy(learner), words, cfg.model, wcfg, cfg.speech.known,
                  onset=float(frames[0].t) + ONSET_AFTER_READY)
     goal, a, b = form_goal(learner, moved, into, cups, V_E, cfg.speech.known, float(frames[-1].t))

@@ -69,7 +69,8 @@ def put_phrases(words: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...
     return moved, into
 
 
-def check_put(words: tuple[str, ...], known: list[str], table: list[CupView]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def check_put(words: tuple[str, ...], known: list[str],
+              table: list[CupView]) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The two phrases of a put sentence, checked before anything runs (InstructionError): no
     word the child knows; "put" or "in" never heard (it cannot know the sentence's form); a
     cup no cup on the table fits; both phrases naming the same cup."""
@@ -80,7 +81,8 @@ def check_put(words: tuple[str, ...], known: list[str], table: list[CupView]) ->
                                f"{', ...' if len(known) > 12 else ''})")
     for w in (PUT, IN):
         if w not in known:
-            raise InstructionError(f"the child has never heard \"{w}\": it cannot follow \"put the <cup> in the <cup>\"")
+            raise InstructionError(f"the child has never heard \"{w}\": it cannot follow "
+                                   f"\"put the <cup> in the <cup>\"")
     for phrase in (moved, into):
         check_phrase(phrase, table)
     a, b = named_cup(moved, table), named_cup(into, table)
@@ -99,7 +101,8 @@ class Binding:
     response: dict[str, float]  # R on each cup in view (weighted, summed over the phrase's words)
     margin: float  # R(cup) - R(next cup)
     runner_up: str | None
-    words: dict[str, dict[str, float]]  # per known word: weight c_w, weighted response on ``cup``, margin over the next cup
+    # per known word: its weight c_w, its weighted response on ``cup``, its margin over its next cup
+    words: dict[str, dict[str, float]]
     name: str | None = None  # the word of the phrase that is the child's own name for ``cup``
 
     def to_dict(self) -> dict:

@@ -119,38 +119,77 @@ def listen_and_watch(frames, utterances: list[Utterance], learner: WordLearner |
     return learner
 
 
+class WordCue:
+    """The cue V^T_word of eq. 4, tick by tick, from the words heard so far (issue 16): the words
+    of the utterances said (:meth:`say`, all at once or as they are said) are heard as the frames'
+    time reaches their onsets (:class:`WordClock`; words the learner has no unit for are not
+    heard), the word units follow eq. 14's form (:func:`listen_step`: the learner only listens)
+    and the active words' selectivity-weighted response on the objects in view
+    (:func:`heard_response`) gives the cue (``model.attention.word_cue``). :meth:`step` returns
+    None while no word unit is active (eq. 4 without the term). ``spans``: (onset, end) [s] of
+    each utterance said with a word the learner knows. Used by :func:`watch_with_words` and by
+    ``episode.demonstrate`` (the child of ``seriate demo``)."""
+
+    def __init__(self, learner: WordLearner, model_cfg: ModelConfig | None = None, known_scale: float = 0.02,
+                 utterances=()):
+        from ..model.attention import word_cue
+
+        self.learner, self.known_scale, self._word_cue = learner, known_scale, word_cue
+        self.T = memory_seconds(model_cfg or ModelConfig(), learner.cfg)
+        self.weight = word_weights(learner)
+        self.clock = WordClock(learner, [])
+        self.columns = None
+        self.spans: list[tuple[float, float]] = []
+        self.say(utterances)
+
+    def say(self, utterances) -> None:
+        """Utterances said: their words are heard from their onsets (an onset already past when it
+        is said is heard at the next tick, with the time left of that word)."""
+        d, known = self.learner.cfg.word_duration, self.learner.words
+        new = []
+        for u in utterances:
+            mine = [(u.t + k * d, w) for k, w in enumerate(u.words) if w in known]
+            if mine:
+                new += mine
+                self.spans.append((u.t, u.t + len(u.words) * d))
+        if new:
+            c = self.clock
+            c.heard[c.nxt:] = sorted(c.heard[c.nxt:] + new)
+
+    def step(self, frame) -> np.ndarray | None:
+        from .perception import word_units_of
+
+        learner = self.learner
+        if self.columns is None:
+            self.columns = learner.add_objects(frame.object_ids)
+            learner.start_episode()
+        t = float(frame.t)
+        dt = self.clock.tick(t)
+        listen_step(learner, t, dt, float(np.exp(-dt / self.T)) if self.T > 0 else 0.0, len(frame.object_ids),
+                    self.columns)
+        if not (learner.V.size and learner.V.max() > 0):
+            return None
+        R = heard_response(learner, word_units_of(frame.units), self.columns, self.weight)
+        return self._word_cue(np.where(np.asarray(frame.visible, bool), R, np.nan), self.known_scale)
+
+
 def watch_with_words(frames, utterances: list[Utterance], learner: WordLearner, model_cfg: ModelConfig | None = None,
                      known_scale: float = 0.02):
     """The child watches ``frames`` (a demonstration) hearing ``utterances`` with the words it
     knows steering its attention: each tick the active word units' response on the objects in
-    view gives the cue V^T_word of eq. 4 (``model.attention.word_cue``, as ``seriate instruct``
-    makes it), and the model's observer (eqs. 3-16) learns the demonstration's structure as
-    always. ``learner`` only listens here (its associations do not change). Returns the
+    view gives the cue V^T_word of eq. 4 (:class:`WordCue`, as ``seriate instruct`` makes it),
+    and the model's observer (eqs. 3-16) learns the demonstration's structure as always.
+    ``learner`` only listens here (its associations do not change). Returns the
     ``LearnedStructure`` (its ``demonstrated_steps()`` is the order read back)."""
-    from ..model.attention import word_cue
     from ..model.observer import Observer
-    from .perception import word_units_of
 
     model_cfg = model_cfg or ModelConfig()
-    T = memory_seconds(model_cfg, learner.cfg)
-    heard = sorted((u.t + k * learner.cfg.word_duration, w) for u in utterances for k, w in enumerate(u.words)
-                   if w in learner.words)
-    obs = columns = None
-    weight = word_weights(learner)
-    clock = WordClock(learner, heard)
+    obs = None
+    cue = WordCue(learner, model_cfg, known_scale, utterances)
     for frame in frames:
         if obs is None:
             obs = Observer(model_cfg, tuple(frame.object_ids), tuple(frame.kinds), record=False)
-            columns = learner.add_objects(frame.object_ids)
-            learner.start_episode()
-        t = float(frame.t)
-        dt = clock.tick(t)
-        listen_step(learner, t, dt, float(np.exp(-dt / T)) if T > 0 else 0.0, len(frame.object_ids), columns)
-        cue = None
-        if learner.V.size and learner.V.max() > 0:
-            R = heard_response(learner, word_units_of(frame.units), columns, weight)
-            cue = word_cue(np.where(np.asarray(frame.visible, bool), R, np.nan), known_scale)
-        obs.step(frame, word=cue)
+        obs.step(frame, word=cue.step(frame))
     if obs is None:
         from ..model.errors import StreamError
 

@@ -182,7 +182,12 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
     demonstration's DemoLog (docs/demo_log.md). ``tape``: a ``recording.Tape`` that gathers the
     scene, the child's eye and attention at each of its frames (``seriate demo --rerun``).
     ``listen`` (with ``watch``): the child's word learner (``words``, a ``words.WordLearner`` to
-    continue, or a new one) hears the caretaker's narration over the frames it watched."""
+    continue, or a new one) hears the caretaker's narration over the frames it watched. While it
+    watches, the words it already knows (``words``) steer its attention: each frame the words
+    said so far, heard as their onsets pass, give the cue V^T_word of eq. 4
+    (``words.child.WordCue``, a copy of ``words`` that only listens), recorded in the trace for
+    Figure 3; with no word heard (no narration, no child, a child that knows no word) eq. 4 is
+    as without it, bit for bit."""
     from .imitation.learning import ChildLearner
     from .vision import source_from_scene
     from .vision.stream import StreamRecorder
@@ -195,6 +200,8 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
     world = dataclasses.replace(cfg.world, seed=seed)
     scene = build_scene(world, gui=gui)
     learner, frames, kept = None, [0], []
+    hearing = None  # words.child.WordCue: the words the child knows steer its attention (eq. 4)
+    said = [0]  # the narrator's utterances given to ``hearing`` so far
     try:
         _timed(scene, "step", timings, "physics")
         log = DemoLog(scene) if keep_log else None
@@ -218,7 +225,14 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
                 if listen:
                     kept.append(frame)
                 t0 = time.perf_counter()
-                learner.step(frame)
+                cue = None
+                if hearing is not None:  # the words said so far, heard as their onsets pass
+                    spoken = narrator.spoken
+                    if said[0] < len(spoken):
+                        hearing.say([s.utterance for s in spoken[said[0]:]])
+                        said[0] = len(spoken)
+                    cue = hearing.step(frame)
+                learner.step(frame, word=cue)
                 timings.model += time.perf_counter() - t0
                 if recorder is not None:
                     recorder.add(frame)
@@ -235,6 +249,12 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
             from .speech.narrator import Narrator
 
             narrator = Narrator(cfg.speech, scene, plan, seed, log)
+            if watch and listen and words is not None and words.words:  # a child that knows words
+                import copy
+
+                from .words.child import WordCue
+
+                hearing = WordCue(copy.deepcopy(words), cfg.model, cfg.speech.known)
         demo = run_demonstration(scene, plan, cfg.control.solver, cfg.demo, cfg.control, on_step=on_step, log=log,
                                  on_event=narrator.on_event if narrator is not None else None)
         spoken = narrator.spoken if narrator is not None else []
@@ -254,6 +274,9 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
             t0 = time.perf_counter()
             learned = learner.result(retrieval)
             timings.model += time.perf_counter() - t0
+            if "V_T_word" in learned.structure.trace:  # Figure 3 shades the time words were heard
+                end = float(learned.structure.trace["t"][-1])
+                learned.structure.trace["heard"] = [(a, min(b, end)) for a, b in hearing.spans if a <= end]
             if recorder is not None:
                 if spoken:  # the narration rides along in the stream's header (docs/speech.md)
                     from .speech.narrator import utterances_json

@@ -39,11 +39,13 @@ class ChildLearner:
         self.memory: SignatureMemory | None = None
         self.frames = 0
 
-    def step(self, frame) -> None:
+    def step(self, frame, word=None) -> None:
+        """``word``: the linguistic cue V^T_word of eq. 4 on this frame's objects (the words the
+        child knows, heard so far: ``words.child.WordCue``); None: no word heard (eq. 4 as always)."""
         if self.observer is None:
             self.observer = Observer(self.cfg, frame.object_ids, frame.kinds, record=self.record)
             self.memory = SignatureMemory(frame.object_ids, frame.kinds)
-        self.observer.step(frame)
+        self.observer.step(frame, word=word)
         self.memory.add(frame)
         self.frames += 1
 

@@ -96,6 +96,7 @@ class Observer:
         self.t_prev = -np.inf
         self.record = record
         self.trace = Trace()
+        self.word_trace: list = []  # per recorded tick, the word cue (zeros when none), once a cue was given
 
     def _check(self, frame: FeatureFrame) -> None:
         n = len(self.object_ids)
@@ -149,6 +150,10 @@ class Observer:
             tr.V_I.append(att.V_I)
             tr.V_T.append(att.V_T)
             tr.V_CA.append(ca.V[: ca.m].copy())
+            if att.V_T_word is not None or self.word_trace:  # the word cue for Figure 3 (issue 16)
+                if not self.word_trace:  # the ticks before the first word: no cue
+                    self.word_trace = [np.zeros(len(self.object_ids))] * (len(tr.t) - 1)
+                self.word_trace.append(att.V_T_word if att.V_T_word is not None else np.zeros(len(self.object_ids)))
         return att
 
     def _first_parsing(self, rec: Recognition, t: float, drive: np.ndarray) -> None:
@@ -239,8 +244,17 @@ class Observer:
             weights=self.weights,
             member_position=np.array(self.snap_position[:m], float).reshape(m, len(self.object_ids), 3),
             container=np.array(self.snap_inside[:m], int).reshape(m, len(self.object_ids)),
-            trace=self.trace.arrays() if self.record else {},
+            trace=self._trace(),
         )
+
+    def _trace(self) -> dict:
+        """The trace's arrays, with ``V_T_word`` (ticks, n) when a word cue was ever given."""
+        if not self.record:
+            return {}
+        tr = self.trace.arrays()
+        if self.word_trace:
+            tr["V_T_word"] = np.array(self.word_trace)
+        return tr
 
     def states(self) -> list[str]:
         return [STATE_NAMES[s] for s in self.assemblies.state[: self.assemblies.m]]

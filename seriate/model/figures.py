@@ -107,7 +107,10 @@ def attention_figure(structure: LearnedStructure, path: str | Path, objects: lis
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
-    axes[0].legend(handles.values(), handles.keys(), loc="upper right", fontsize=7, ncol=3)
+    if "words heard" in handles:  # the shading spans the panels: the legend goes below them
+        fig.legend(handles.values(), handles.keys(), loc="outside lower center", fontsize=7, ncol=5)
+    else:
+        axes[0].legend(handles.values(), handles.keys(), loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("time while watching [s]")
     if not title:
         shown = "the objects chosen" if chosen else f"the {len(objects)} objects that held the focus longest"

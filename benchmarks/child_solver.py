@@ -5,6 +5,8 @@ then the child imitates it twice, with ``imitation.solver = 'qp'`` and ``'dls'``
 constraint satisfaction. Prints per seed and solver: complete, the commands done, and every
 reach/carry segment that ended short with the distance still to go; then the completion counts
 and the reaches that stalled more than 2 cm short under one solver where the other got there.
+Under QP the child's servo plans each segment first (QPController.plan through the segment's
+path: a branch where the hand would stall); DLS has no plan. Results: docs/retrieval.md.
 
     nice -n 10 python benchmarks/child_solver.py --cups 3 --seeds 300-319
 """

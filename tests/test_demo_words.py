@@ -134,9 +134,9 @@ def test_the_words_it_knows_steer_the_childs_attention_while_it_watches(tmp_path
 
 
 def test_seriate_demo_figure3_draws_the_word_cue(tmp_path, monkeypatch, capsys):
-    """seriate demo --child FILE with a child that knows words: Figure 3 of the run folder has the
-    word cue of its panels' cups as dashed lines (the trace's values) and the time words were
-    heard shaded. Checked from the figure's artists, not its pixels."""
+    """seriate demo --child FILE with a child that knows words: it prints how long the cue pointed
+    at each object, and Figure 3 of the run folder has the word cue of its panels' cups as dashed
+    lines and the time words were heard shaded. Checked from the figure's artists, not its pixels."""
     pytest.importorskip("matplotlib")
     from seriate.cli import main
     from seriate.model import figures
@@ -155,6 +155,9 @@ def test_seriate_demo_figure3_draws_the_word_cue(tmp_path, monkeypatch, capsys):
     assert main(["demo", "--cups", "3", "--seed", str(SEED), "--source", "ground_truth", "--child", str(child),
                  "--out", str(out)]) == 0
     assert (out / "fig3_attention.png").exists()
+    said = capsys.readouterr().out
+    line = next(x for x in said.splitlines() if x.startswith("the words the child knows steered its attention"))
+    assert all(f"{c} " in line for c in CUPS)  # seconds of cue >= 0.5 on each named cup
     fig = drawn["fig3_attention.png"]
     panels = [ax for ax in fig.axes if ax.get_title(loc="left")]
     cues = {}

@@ -50,8 +50,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-speech", action="store_true",
                         help="the caretaker demonstrates in silence (default: it narrates, docs/speech.md)")
     parser.add_argument("--child", default=None, metavar="FILE",
-                        help="the child's learned words: loaded before the episode if FILE exists, saved after "
-                             "(seriate words show --child FILE)")
+                        help="the child's learned words: loaded before the episode if FILE exists (the words it "
+                             "knows steer its attention while it watches), saved after (seriate words show --child FILE)")
     parser.add_argument("--source", default=None, choices=("camera", "ground_truth"),
                         help="the child's frames: its eye cameras (default) or the labelled ground truth")
     parser.add_argument("--solver", default=None, help=f"kinematic solver: dls or qp (default {ControlConfig().solver})")
@@ -125,6 +125,7 @@ def run(args) -> int:
     print(f"demonstration: {'matches' if o.matches else 'does NOT match'} the strategy: {o.reason}")
     print(f"caretaker's structure: {describe_forest(o.forest)}")
     _print_narration(result, watched.spoken)
+    _print_word_cue(watched)
     sim = result.duration
     if imitation:
         sys.stdout.flush()
@@ -242,6 +243,23 @@ def _print_narration(result, spoken) -> None:
                   + (f"  caretaker: {said}" if said else ""))
         elif said:
             print(f"  at rest: caretaker: {said}")
+
+
+def _print_word_cue(watched) -> None:
+    """How long the words the child knows pointed its attention at each object while it watched
+    (the cue V^T_word of eq. 4 at 0.5 or more); nothing when no word it knows was heard."""
+    import numpy as np
+
+    learned = watched.learned
+    tr = learned.structure.trace if learned is not None else {}
+    if "V_T_word" not in tr or len(tr["t"]) < 2:
+        return
+    dt = np.diff(tr["t"], append=tr["t"][-1])
+    on = (tr["V_T_word"] >= 0.5) * dt[:, None]
+    names = learned.structure.object_ids
+    parts = [f"{names[i]} {on[:, i].sum():.1f} s" for i in np.argsort(-on.sum(axis=0), kind="stable") if on[:, i].sum() > 0]
+    print("the words the child knows steered its attention while it watched (word cue of eq. 4 >= 0.5): "
+          + (", ".join(parts) if parts else "on no object"))
 
 
 def _print_child(res, cfg) -> None:

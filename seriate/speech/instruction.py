@@ -142,7 +142,7 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
         listen_step(learner, t, dt, memory_tau(model_cfg, words_cfg, dt) if dt > 0 else 1.0, n, columns)
         cue = None
         if learner.V.size and learner.V.max() > 0:
-            R = heard_response(learner, word_units_of(frame.units), columns, weight, known_scale)
+            R = heard_response(learner, word_units_of(frame.units), columns, weight)
             R = np.where(np.asarray(frame.visible, bool), R, np.nan)
             cue = word_cue(R, known_scale)
         s = att.step(frame, word=cue)

@@ -55,12 +55,11 @@ def word_weights(learner: WordLearner) -> np.ndarray:
     return learner.selectivity()[0].max(axis=1)
 
 
-def heard_response(learner: WordLearner, V_E: np.ndarray, columns: np.ndarray, weight: np.ndarray,
-                   floor: float = 0.02) -> np.ndarray:
-    """(n,) the active words' evidence on the objects with external units V_E (n, 3, 3), each
-    word weighted by ``weight`` (:func:`word_weights`): E_l = sum_w V_w c_w log(R_wl + floor),
-    R_wl = A_wl + feature match (``WordLearner.evidence``; ``floor`` = ``speech.known``)."""
-    return learner.evidence(V_E, columns, weight, floor)
+def heard_response(learner: WordLearner, V_E: np.ndarray, columns: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """(n,) R_l = sum_w V_w c_w (A_wl + feature match): the active words' response on the objects
+    with external units V_E (n, 3, 3), each word weighted by ``weight`` (:func:`word_weights`)."""
+    ref = learner.referents(V_E[None], columns)[0]  # (W, n)
+    return (learner.V[0] * weight) @ ref
 
 
 class WordClock:
@@ -170,7 +169,7 @@ class WordCue:
                     self.columns)
         if not (learner.V.size and learner.V.max() > 0):
             return None
-        R = heard_response(learner, word_units_of(frame.units), self.columns, self.weight, self.known_scale)
+        R = heard_response(learner, word_units_of(frame.units), self.columns, self.weight)
         return self._word_cue(np.where(np.asarray(frame.visible, bool), R, np.nan), self.known_scale)
 
 

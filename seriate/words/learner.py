@@ -412,20 +412,6 @@ class WordLearner:
         V = self.V if words is None else np.eye(len(self.words))[np.asarray(words)]
         return np.einsum("sw,swn->sn", np.broadcast_to(V, (self.S, len(self.words))), self.referents(V_E, columns))
 
-    def evidence(self, V_E: np.ndarray, columns: np.ndarray, weight: np.ndarray, floor: float) -> np.ndarray:
-        """(n',) child 0's heard words taken together on the objects with external units V_E
-        (n', 3, 3) at ``columns``: E_l = sum_w V_w c_w log(R+_wl + floor) (up to a constant), R_wl
-        each word's response (:meth:`referents`: OR association plus feature match), c_w its
-        ``weight`` (the learned selectivity). Each word is evidence about the one referent of the
-        phrase, and the evidence of the words is multiplied (a product over the words of
-        (R_wl + floor)^(V_w c_w), normalising constants dropped: they shift every object alike):
-        the referent is the object all the words agree on, so a known word lowers the ambiguity
-        of the others (autonomous bootstrapping at comprehension: "small" fits two cups, "red"
-        one of them). ``floor``: a response difference below it sets no object apart
-        (``speech.known``). A word heard with everything (c ~ 0, flat R) changes no difference."""
-        ref = self.referents(V_E[None], columns)[0]  # (W, n')
-        return (self.V[0] * weight) @ np.log(np.maximum(ref, 0.0) + floor)
-
     # --- one child's learned state ------------------------------------------------------------
     def child(self, s: int) -> "WordLearner":
         """Child s of a cohort as a learner of its own."""

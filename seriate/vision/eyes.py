@@ -44,6 +44,7 @@ class CameraSource(FrameSource):
 
     def render(self) -> list[EyeImage]:
         """Render every eye (no feature extraction)."""
+        self.refresh_kinematics()  # TinyRenderer draws the links' kept transforms
         self.last_images = [c.render() for c in self.cameras]
         return self.last_images
 

@@ -151,6 +151,7 @@ class GroundTruthSource(FrameSource):
         return np.array([h[0] < 0 or (h[0], h[1]) == ow for h, ow in zip(hits, owners)], dtype=bool)
 
     def measure(self) -> Measurement:
+        self.refresh_kinematics()  # the AABBs and ray tests read the links' kept transforms
         objs, n = self.watch.objects, len(self.watch.objects)
         centre, extent, vel, outline, up_z = self._state()
         top = centre + np.c_[np.zeros((n, 2)), 0.45 * extent[:, 2]]

@@ -61,6 +61,18 @@ class FrameSource(ABC):
     def measure(self) -> Measurement:
         """Per-object measurements of the simulator's current state."""
 
+    def refresh_kinematics(self) -> None:
+        """Bring every robot's link transforms up to its joints before the world is read.
+
+        PyBullet keeps each link's world transform as of the last physics sub-step's start, a
+        step behind its joints (a moving hand by up to ~4 mm), until something asks for forward
+        kinematics (``getLinkState(computeForwardKinematics=1)``), which updates every link of
+        the body. Rendering, ``getAABB`` and ray tests read those kept transforms, so without
+        this what the child saw depended on whoever else had asked (a demonstration's log, the
+        servo, the narrator). One forward-kinematics pass per robot; the physics is unchanged."""
+        for body in self.watch.robot_bodies:
+            p.getLinkState(body, 0, computeForwardKinematics=1, physicsClientId=self.client)
+
     def poll(self, t: float) -> FeatureFrame | None:
         """A frame if one is due at simulated time ``t`` [s] (every 1 / fps), else None."""
         period = 1.0 / self.cfg.fps

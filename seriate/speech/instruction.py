@@ -136,6 +136,14 @@ def attend(frames, learner, words: tuple[str, ...], model_cfg, words_cfg, known_
         if att is None:
             att = Attention(model_cfg.attention, saliency_weights(model_cfg), len(frame.object_ids))
             columns = learner.add_objects(frame.object_ids)
+            # the words that pull are the cups' names in the child's own lexicon (one per cup, the word
+            # it would say for it: describer.cup_names, as the put instruction reads a phrase)
+            from .describer import FRAME_WORDS, cup_names
+
+            cups = [o for o, k in zip(frame.object_ids, frame.kinds) if k == "cup"]
+            V_E = word_units_of(frame.units)[[frame.object_ids.index(c) for c in cups]]
+            names = cup_names(learner, cups, V_E, known_scale, exclude=FRAME_WORDS)
+            weight = weight * np.isin(learner.words, list(names.values()))
         t = float(frame.t)
         dt = clock.tick(t)
         n = len(frame.object_ids)

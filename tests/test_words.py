@@ -298,3 +298,35 @@ def test_a_weakly_bound_word_gives_no_top_down_cue():
     R = np.array([[theta - 1e-3, theta + 1e-3, 1.5]])
     np.testing.assert_array_equal(L.top_down(R), [[0.0, theta + 1e-3, 1.0]])
     assert WordLearner(WordsConfig(recall_threshold=0.0), ("a",), 1).top_down(np.array([[0.01]]))[0, 0] == 0.01
+
+
+def test_a_copy_of_a_child_that_has_learned_hears_and_learns_as_the_child():
+    """copy.deepcopy of a learner after some ticks (its cached views of A, V and the per-object
+    sums built): the copy and the original go on bit for bit alike. The views once stayed with
+    the original's copies, detached: a copied child heard nothing (its word units stayed 0)."""
+    import copy
+
+    from seriate.words.child import WordClock
+
+    def run(L, cols, n):
+        clock = WordClock(L, [(0.1, "look"), (0.7, "red")])
+        r = np.random.default_rng(1)
+        for k in range(n):
+            t = k / 30
+            dt = clock.tick(t)
+            V_SA = np.zeros((1, 3))
+            V_SA[0, k % 3] = 1.0
+            L.step(t, dt, 0.9, V_SA, r.random((1, 3)), r.random((1, 3, 3, 3)), cols)
+
+    L = WordLearner(WordsConfig(), ("cup0", "cup1", "cup2"))
+    L.add_words(["look", "at", "red"])
+    cols = L.add_objects(("cup0", "cup1", "cup2"))
+    L.start_episode()
+    run(L, cols, 70)
+    C = copy.deepcopy(L)
+    for X in (L, C):
+        X.start_episode()
+        run(X, cols, 90)
+    assert L.V.max() > 0 and np.abs(L.A).max() > 0  # it heard and learned
+    assert np.array_equal(L.V, C.V) and np.array_equal(L.A, C.A)
+    assert np.array_equal(L.m, C.m) and np.array_equal(L.B, C.B)

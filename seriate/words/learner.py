@@ -133,6 +133,25 @@ class WordLearner:
             self._resize_one()
         return np.array([self.object_ids.index(o) for o in object_ids], int)
 
+    # --- copies ------------------------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        """The state without the cached views (of A, V, the per-object sums, h): a copy
+        (``copy.deepcopy``, pickle) would otherwise write into copies of them, detached from its
+        own arrays (a deep-copied child heard nothing: its word units stayed 0)."""
+        self._run()
+        d = self.__dict__.copy()
+        d["_views"] = None
+        d.pop("_sumV_rows", None)
+        d.pop("_h_row", None)
+        return d
+
+    def __setstate__(self, d: dict) -> None:
+        self.__dict__.update(d)
+        if "_sumV_one" in d:
+            self._sumV_rows = list(self._sumV_one)  # its rows as views, of this copy's sums
+        if "_h" in d and self._h.shape[0]:
+            self._h_row = self._h[0]
+
     def _resize_one(self) -> None:
         """One child's per-object sums (_run) for the current words and objects, all folded."""
         n, W = len(self.object_ids), len(self.words)

@@ -90,7 +90,7 @@ def demonstration(seed: int, n_cups: int, source: str, narrated: bool, folder: P
                                "camera.source": source, "speech.enabled": narrated})
     path = folder / f"{seed}-{'narrated' if narrated else 'silent'}.npz"
     watched = demonstrate(cfg, seed, Timings(), record_stream=str(path), watch=True)
-    utterances = [Utterance(float(u["t"]), tuple(u["words"])) for u in read_meta(path).get("utterances", [])]
+    utterances = [Utterance(float(u["t"]), tuple(u["words"])) for u in read_meta(path).get("meta", {}).get("utterances", [])]
     return load_stream(path), utterances, watched.demo.plan, cfg
 
 
@@ -110,6 +110,8 @@ def run_seed(seed: int, child, n_cups: int, source: str, folder: Path, config: s
     rows = []
     for narrated in (False, True):
         frames, utterances, plan, cfg = demonstration(seed, n_cups, source, narrated, folder, config)
+        if narrated and not utterances:
+            raise SeriateError(f"seed {seed}: the narrated demonstration's stream holds no utterance")
         off = dataclasses.replace(cfg.model, attention=dataclasses.replace(cfg.model.attention, caretaker_gaze=False))
         runs = {}
         if narrated:

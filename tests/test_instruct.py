@@ -152,17 +152,11 @@ TEST_SEEDS = range(1000, 1050)  # layouts never tuned on
 def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations(tmp_path):
     import copy
 
-    from seriate.config import load_config
-    from seriate.episode import Timings, demonstrate
+    from seriate.analysis.narration import train_child
     from seriate.speech.instruction import attend, static_frames
     from seriate.commands.instruct import SECONDS
 
-    words = None
-    strategies = ("seriation", "pairing", "pot", "subassembly")
-    for k, seed in enumerate(TRAIN_SEEDS):
-        cfg = load_config(None, {"world.n_cups": 5, "demo.strategy": strategies[k % 4], "world.seed": seed,
-                                 "camera.source": "ground_truth"})
-        words = demonstrate(cfg, seed, Timings(), watch=True, listen=True, words=words).lexicon
+    words = train_child(TRAIN_SEEDS, 5, "ground_truth")  # the strategies in turn, the child carried across
     words.save(tmp_path / "child.json")  # as seriate demo --child saves it and seriate instruct loads it
     words = WordLearner.load(tmp_path / "child.json", WordsConfig())  # (word units at rest)
     hits = []
@@ -348,16 +342,10 @@ def put_sentence_for(a, b, table) -> str:
                     reason="10 narrated demonstrations and 20 put instructions with the arm: set SERIATE_ACCEPTANCE=1")
 def test_acceptance_put_the_named_cup_in_the_named_cup_after_ten_narrated_demonstrations(tmp_path):
     from seriate.commands.instruct import instruct_put
-    from seriate.config import load_config
-    from seriate.episode import Timings, demonstrate
+    from seriate.analysis.narration import train_child
     from seriate.speech.instruction import InstructionError
 
-    words = None
-    strategies = ("seriation", "pairing", "pot", "subassembly")
-    for k, seed in enumerate(TRAIN_SEEDS):
-        cfg = load_config(None, {"world.n_cups": 5, "demo.strategy": strategies[k % 4], "world.seed": seed,
-                                 "camera.source": "ground_truth"})
-        words = demonstrate(cfg, seed, Timings(), watch=True, listen=True, words=words).lexicon
+    words = train_child(TRAIN_SEEDS, 5, "ground_truth")  # the strategies in turn, the child carried across
     words.save(tmp_path / "child.json")
     table = table_of(5)
     built, bound = [], []

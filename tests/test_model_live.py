@@ -17,6 +17,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from seriate.analysis.narration import expected_steps as demonstrated
 from seriate.config import load_config
 from seriate.model import PAPER_KINDS, ModelConfig, observe
 
@@ -73,14 +74,7 @@ def watch_demonstration(seed: int, n_cups: int = 3, sources: tuple = ("camera",)
 
 def expected_steps(plan) -> tuple[list[tuple[str, frozenset]], str]:
     """(kind, cups) of each demonstrated step, and the hand of the first move."""
-    contents: dict[str, set] = {}
-    steps = []
-    for mv in plan.moves:
-        held = {mv.target} | contents.get(mv.target, set())
-        into = held | {mv.recipient} | contents.get(mv.recipient, set())
-        steps += [("grasp", frozenset(held)), ("carry", frozenset(held)), ("nest", frozenset(into))]
-        contents[mv.recipient] = contents.get(mv.recipient, set()) | held
-    return steps, f"caretaker.{plan.moves[0].hand}_hand"
+    return demonstrated(plan), f"caretaker.{plan.moves[0].hand}_hand"
 
 
 def check(structure, plan) -> list[str]:

@@ -216,11 +216,11 @@ def test_put_sentence_form_and_checks_before_anything_runs():
     words = sentence_words("Put the small red cup in the big blue cup.")
     assert is_put(words) and not is_put(sentence_words("look at the red cup"))
     assert put_phrases(words) == (("the", "small", "red", "cup"), ("the", "big", "blue", "cup"))
-    assert check_put(words, known, table) == put_phrases(words)
+    assert check_put(words, known, table) == ((put_phrases(words)[0],), put_phrases(words)[1])
     for sentence, message in [("put the red cup", "say where to put it"),
-                              ("put the red cup and the green cup in the blue cup",
-                               "only \"put the <cup> in the <cup>\""),
-                              ("put the red cup in", "name both cups"),
+                              ("put the yellow cup with the red cup in it in the blue cup",
+                               "a relative clause"),
+                              ("put the red cup in", "name the cup to put it in"),
                               ("put the red cup in the small red cup", "are the same cup"),
                               ("put the cyan cup in the blue cup", "no cyan cup on the table")]:
         with pytest.raises(InstructionError, match=message.replace("(", r"\(").replace(")", r"\)")):
@@ -319,10 +319,44 @@ def test_put_the_named_cup_in_the_named_cup_with_the_arm(put_child_file, tmp_pat
 
 
 # -- issue 16's put acceptance (the same 10 narrated 5-cup demonstrations, 20 new layouts): SERIATE_ACCEPTANCE=1
-# layouts never tuned on (tuning: child of demonstrations 900-909, layouts 900-909); 1100-1119 were
-# the first acceptance run's (12 of 20, docs/speech.md), before the phrase bound the cup it names
-PUT_LAYOUTS = range(1200, 1220)
+# layouts never tuned on (tuning: child of demonstrations 900-909, layouts 900-909). Used so far:
+# 1100-1119 (run 1, 12 of 20, before the phrase bound the cup it names), 1200-1219 (run 2, 20 of 20),
+# 1600-1619 (session 6, after the word learner's changes); SERIATE_PUT_LAYOUTS="A-B" sets them
+def seeds_from_env(name: str, default: range) -> list[int]:
+    """Seeds from the environment variable ``name`` ("1600-1619", or "1600,1603,1610"), else ``default``."""
+    text = os.environ.get(name, "").strip()
+    if not text:
+        return list(default)
+    out = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out += list(range(int(a), int(b or a) + 1))
+    return out
+
+
+PUT_LAYOUTS = seeds_from_env("SERIATE_PUT_LAYOUTS", range(1600, 1620))
 PAIR_SEED = 16  # the seeded order of the ten (smaller, bigger) pairs of five cups, each named twice
+_CHILD: dict = {}
+
+
+def acceptance_child(folder):
+    """The acceptance child (10 narrated 5-cup demonstrations, TRAIN_SEEDS, ground truth, the
+    strategies in turn, the child carried across), trained once per process and saved as
+    seriate demo --child saves it; its file path."""
+    import shutil
+    from pathlib import Path
+
+    from seriate.analysis.narration import train_child
+
+    if "path" not in _CHILD:
+        import tempfile
+
+        words = train_child(TRAIN_SEEDS, 5, "ground_truth")
+        _CHILD["path"] = Path(tempfile.mkdtemp(prefix="seriate-child-")) / "child.json"
+        words.save(_CHILD["path"])
+    path = Path(folder) / "child.json"
+    shutil.copy(_CHILD["path"], path)
+    return path
 
 
 def put_pairs(n_layouts: int, n_cups: int = 5, seed: int = PAIR_SEED) -> list[tuple[int, int]]:
@@ -342,18 +376,15 @@ def put_sentence_for(a, b, table) -> str:
                     reason="10 narrated demonstrations and 20 put instructions with the arm: set SERIATE_ACCEPTANCE=1")
 def test_acceptance_put_the_named_cup_in_the_named_cup_after_ten_narrated_demonstrations(tmp_path):
     from seriate.commands.instruct import instruct_put
-    from seriate.analysis.narration import train_child
     from seriate.speech.instruction import InstructionError
 
-    words = train_child(TRAIN_SEEDS, 5, "ground_truth")  # the strategies in turn, the child carried across
-    words.save(tmp_path / "child.json")
+    child = acceptance_child(tmp_path)
     table = table_of(5)
     built, bound = [], []
     for seed, (a, b) in zip(PUT_LAYOUTS, put_pairs(len(PUT_LAYOUTS))):
         sentence = put_sentence_for(table[a], table[b], table)
         try:
-            r = instruct_put(instruction_config(seed=seed), WordLearner.load(tmp_path / "child.json", WordsConfig()),
-                             sentence, seed)
+            r = instruct_put(instruction_config(seed=seed), WordLearner.load(child, WordsConfig()), sentence, seed)
         except InstructionError as exc:  # the child could not bind a phrase: it did nothing
             print(seed, sentence, "refused:", exc)
             built.append(False)
@@ -363,4 +394,6 @@ def test_acceptance_put_the_named_cup_in_the_named_cup_after_ten_narrated_demons
         bound.append(bool(r.goal_named))
         print(seed, sentence, "goal", r.goal.describe(), "bound" if r.goal_named else "NOT bound",
               "built" if r.built else "NOT built", r.episode.actions_text(), r.episode.error)
+    print(f"put acceptance, layouts {PUT_LAYOUTS[0]}-{PUT_LAYOUTS[-1]}: built {sum(built)} of {len(built)}, "
+          f"goal bound to the named cups {sum(bound)}")
     assert np.mean(built) >= 0.8, f"built {sum(built)} of {len(built)} (goal bound to the named cups {sum(bound)})"

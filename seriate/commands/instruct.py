@@ -17,10 +17,15 @@ words it knows bind the moved cup and the recipient (``seriate/speech/goal.py``)
 one target state given to multiple constraint satisfaction, and the child acts with its arm as
 after a demonstration (``episode.imitate``: perception, retrieval, the QP controller, the
 physics). Judged from the world state: is the cup the sentence names (by the grammar, never
-given to the child) inside the recipient it names? Bad input besides the look's: a put sentence
-of another form, "put" or "in" never heard, both phrases naming one cup (before any scene is
-built); a phrase the child cannot bind to one cup, or both binding the same cup (after it has
-looked, before it acts): one line, exit 2, no cup touched and nothing written.
+given to the child) inside the recipient it names? ``"put the red cup and the green cup in the
+blue cup"`` (a conjunction, the caretaker's pot sentence): one target state per named cup, each
+inside the recipient's structure, ordered by MCS's internal simulation; judged as the
+demonstration's pot is, each named cup inside the recipient directly or inside a cup inside it.
+Bad input besides the look's: a put sentence of another form (a relative clause too: a new
+table has no unit of nested cups), "put", "in" or (a conjunction) "and" never heard, two
+phrases naming one cup (before any scene is built); a phrase the child cannot bind to one
+cup, or two binding the same cup (after it has looked, before it acts): one line, exit 2, no
+cup touched and nothing written.
 """
 
 from __future__ import annotations
@@ -75,31 +80,62 @@ def instruct(cfg, learner, sentence: str, seed: int, seconds: float = SECONDS):
 
 @dataclass
 class PutResult:
-    """What the child did with a put sentence."""
+    """What the child did with a put sentence (one moved phrase, or several: a conjunction)."""
 
     words: tuple[str, ...]
-    goal: object  # retrieval.Goal: the target state formed from the words
-    moved: object  # speech.goal.Binding of the moved phrase
+    goals: list  # retrieval.Goal per moved phrase: the target states formed from the words
+    moved: list  # speech.goal.Binding per moved phrase
     into: object  # speech.goal.Binding of the recipient phrase
     attended: object  # speech.instruction.Attended: its attention while it heard the sentence
     episode: object  # episode.EpisodeResult of the imitation
-    named: tuple  # (moved cup, recipient) the sentence names by the grammar (None: not one cup)
+    named: tuple  # ((moved cups...), recipient) the sentence names by the grammar (None: not one cup)
+
+    @property
+    def conjunction(self) -> bool:
+        return len(self.goals) > 1
+
+    @property
+    def goal(self):
+        """The one goal of a single put (the first of a conjunction's)."""
+        return self.goals[0]
 
     @property
     def goal_named(self) -> bool | None:
         """Did the words bind the cups the sentence names?"""
-        if None in self.named:
+        moved, into = self.named
+        if None in moved or into is None:
             return None
-        return (self.moved.cup, self.into.cup) == tuple(self.named)
+        return tuple(b.cup for b in self.moved) == tuple(moved) and self.into.cup == into
+
+    def shows(self) -> dict[str, str] | None:
+        """Per cup the sentence names as moved, what the world shows of it and the named recipient:
+        "directly" (its immediate container), "transitively" (inside a cup inside it), "no"."""
+        final = self.episode.final
+        moved, into = self.named
+        if None in moved or into is None or final is None:
+            return None
+        out = {}
+        for a in moved:
+            if final.parent.get(a) == into and final.relation.get(a) == "inside":
+                out[a] = "directly"
+            elif final.inside(a, into):
+                out[a] = "transitively"
+            else:
+                out[a] = "no"
+        return out
 
     @property
     def built(self) -> bool | None:
-        """Does the world show the named moved cup directly inside the named recipient?"""
-        final = self.episode.final
-        if None in self.named or final is None:
+        """Does the world show what the sentence names? A single put: the named cup directly inside
+        the named recipient (the pairing's judge, ``world.demonstration.judge``). A conjunction:
+        the recipient on the table and each named cup inside it, directly or inside a cup inside
+        it (the pot's judge there: a pot of graded cups nests the later ones in the earlier)."""
+        shows = self.shows()
+        if shows is None:
             return None
-        a, b = self.named
-        return final.parent.get(a) == b and final.relation.get(a) == "inside"
+        if not self.conjunction:
+            return all(v == "directly" for v in shows.values())
+        return self.episode.final.parent.get(self.named[1]) is None and all(v != "no" for v in shows.values())
 
 
 def listen_seconds(words, words_cfg) -> float:
@@ -118,7 +154,7 @@ def instruct_put(cfg, learner, sentence: str, seed: int, timings=None) -> PutRes
     from ..imitation.learning import Learned
     from ..imitation.perception import SignatureMemory
     from ..model.structure import LearnedStructure
-    from ..speech.goal import check_put, form_goal
+    from ..speech.goal import check_put, form_goals
     from ..speech.instruction import InstructionError, attend, named_cup, reach_frames, sentence_words, table_of
     from ..words.config import WordsConfig
     from ..words.perception import saliency_weights
@@ -138,14 +174,14 @@ def instruct_put(cfg, learner, sentence: str, seed: int, timings=None) -> PutRes
     V_E = memory.mean()[[ids.index(c) for c in cups]].reshape(len(cups), 3, 3)  # colour, size, shape units
     att = attend(frames, copy.deepcopy(learner), words, cfg.model, wcfg, cfg.speech.known,
                  onset=float(frames[0].t) + ONSET_AFTER_READY)
-    goal, a, b = form_goal(learner, moved, into, cups, V_E, cfg.speech.known, float(frames[-1].t))
+    goals, a, b = form_goals(learner, moved, into, cups, V_E, cfg.speech.known, float(frames[-1].t))
     n = len(ids)
     structure = LearnedStructure(tuple(ids), [], np.zeros(0, bool), np.zeros((0, n), bool), np.zeros(0),
                                  np.zeros((0, 3)), np.zeros((0, 0)), np.zeros(0), saliency_weights(cfg.model),
                                  att.trace)
-    learned = Learned(structure, memory, [goal], len(frames))
+    learned = Learned(structure, memory, goals, len(frames))
     res = imitate(cfg, learned, MODEL, seed, None, True, timings or Timings())
-    return PutResult(words, goal, a, b, att, res, (named_cup(moved, table), named_cup(into, table)))
+    return PutResult(words, goals, a, b, att, res, (tuple(named_cup(p, table) for p in moved), named_cup(into, table)))
 
 
 def run(args) -> int:
@@ -216,20 +252,30 @@ def run_put(cfg, learner, sentence: str, seed: int, folder) -> int:
     from ..speech.instruction import table_of
 
     r = instruct_put(cfg, learner, sentence, seed)
-    table, ep, g = table_of(cfg.world.n_cups), r.episode, r.goal
+    table, ep, gs = table_of(cfg.world.n_cups), r.episode, r.goals
     print(f'the child hears "{" ".join(r.words)}" ({cfg.world.n_cups} cups in its reach, new layout, seed {seed}, '
           f"no demonstration)")
-    print(f"the goal it formed: {g.top} ({_colour(table, g.top)}) in {g.into} ({_colour(table, g.into)})")
-    for role, bnd in (("moved cup", r.moved), ("recipient", r.into)):
+    formed = "; ".join(f"{g.top} ({_colour(table, g.top)}) in {g.into} ({_colour(table, g.into)})"
+                       + (f" that may hold {', '.join(g.recipient[1:])}" if len(g.recipient) > 1 else "") for g in gs)
+    print(f"the goal{'s' if len(gs) > 1 else ''} it formed: {formed}")
+    for k, bnd in enumerate(r.moved):
+        role = "moved cup" if len(r.moved) == 1 else f"moved cup {k + 1}"
         print(f'  {role} "{" ".join(bnd.phrase)}": {bnd.text()}')
+    print(f'  recipient "{" ".join(r.into.phrase)}": {r.into.text()}')
     print(f"what it did: {ep.actions_text() or 'nothing'}" + (f" ({ep.error})" if ep.error else ""))
     print(f"the world shows: {ep.structure_text()}")
-    a, b = r.named
+    (moved, into), shows = r.named, r.shows()
     if r.built is None:
-        print("the sentence names no single pair of cups on this table: not judged")
-    else:
-        print(f"the sentence names {a} in {b}: goal {'bound to them' if r.goal_named else 'NOT bound to them'}, "
+        print("the sentence names no single cup for each phrase on this table: not judged")
+    elif len(gs) == 1:
+        print(f"the sentence names {moved[0]} in {into}: "
+              f"goal {'bound to them' if r.goal_named else 'NOT bound to them'}, "
               f"world {'shows the pair' if r.built else 'does NOT show the pair'}")
+    else:
+        inside = ", ".join(f"{c} {v if v != 'no' else 'NOT'} inside {into}" for c, v in shows.items())
+        print(f"the sentence names {' and '.join(moved)} in {into}: goals "
+              f"{'bound to them' if r.goal_named else 'NOT bound to them'}; the world: {inside}; "
+              f"{'shows' if r.built else 'does NOT show'} what was asked")
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
         files = [RESULT_FILE]
@@ -237,26 +283,34 @@ def run_put(cfg, learner, sentence: str, seed: int, folder) -> int:
             from ..imitation.figures import timeline_figure
             from ..model.figures import attention_figure
 
-            named = [r.attended.object_ids.index(o) for o in dict.fromkeys((g.top, g.into))]
+            named_ids = [r.attended.object_ids.index(o) for o in dict.fromkeys([g.top for g in gs] + [gs[0].into])]
             title = f'Figure 3: the child hears "{" ".join(r.words)}" (word cue dashed, words heard shaded)'
-            attention_figure(r.attended.structure, folder / "fig3_attention.png", objects=named, title=title)
+            attention_figure(r.attended.structure, folder / "fig3_attention.png", objects=named_ids[:4], title=title)
             files.append("fig3_attention.png")
             if ep.retrieval_log:
-                timeline_figure(ep.retrieval_log, [g], folder / "fig5_timeline.png",
-                                f"{MODEL}, goal from words: {ep.actions_text()}")
+                timeline_figure(ep.retrieval_log, gs, folder / "fig5_timeline.png",
+                                f"{MODEL}, goal{'s' if len(gs) > 1 else ''} from words: {ep.actions_text()}")
                 files.append("fig5_timeline.png")
         except SeriateError as exc:
             print(f"figures: not drawn ({exc})")
-        (folder / RESULT_FILE).write_text(json.dumps({
-            "sentence": list(r.words), "seed": seed, "n_cups": cfg.world.n_cups, "model": MODEL,
-            "goal": {"moved": g.top, "recipient": g.into, "described": g.describe()},
-            "bindings": {"moved": r.moved.to_dict(), "recipient": r.into.to_dict()},
-            "named": {"moved": a, "recipient": b}, "goal_named": r.goal_named,
-            "actions": ep.actions_text(),
+        g = gs[0]
+        out = {"sentence": list(r.words), "seed": seed, "n_cups": cfg.world.n_cups, "model": MODEL}
+        if len(gs) == 1:  # the single form, as before
+            out.update({"goal": {"moved": g.top, "recipient": g.into, "described": g.describe()},
+                        "bindings": {"moved": r.moved[0].to_dict(), "recipient": r.into.to_dict()},
+                        "named": {"moved": moved[0], "recipient": into}})
+        else:
+            out.update({"goals": [{"moved": x.top, "recipient": x.into, "recipient_structure": list(x.recipient),
+                                   "described": x.describe()} for x in gs],
+                        "bindings": {"moved": [b.to_dict() for b in r.moved], "recipient": r.into.to_dict()},
+                        "named": {"moved": list(moved), "recipient": into}})
+        out.update({
+            "goal_named": r.goal_named, "actions": ep.actions_text(),
             "commands": [{"t": round(c.t, 3), "words": c.words(), "ok": ok} for c, ok, _ in ep.commands],
-            "structure": ep.structure_text(), "built": r.built, "error": ep.error,
+            "structure": ep.structure_text(), "inside": shows, "built": r.built, "error": ep.error,
             "final_state": ep.final.to_dict() if ep.final is not None else None,
             "imitation_time": round(ep.imitation_time, 3), "files": files,
-        }, indent=1) + "\n")
+        })
+        (folder / RESULT_FILE).write_text(json.dumps(out, indent=1) + "\n")
         print(f"output folder: {folder}")
     return 0

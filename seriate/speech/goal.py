@@ -1,12 +1,13 @@
 """The child forms a goal from the words it knows (issue 16: words steer imitation).
 
 ``seriate instruct --child FILE "put the small red cup in the big blue cup"``: no demonstration.
-The sentence's frame ("put <phrase> in <phrase>", the caretaker's pairing sentence of
-:mod:`seriate.speech.grammar`, its structure words the describer's ``FRAME_WORDS``) gives two
-roles, the moved cup and the recipient; which cup fills each role comes only from the child's
-word learner. Each phrase's words, their units at 1, respond on every cup the child sees
-(``WordLearner.referents``: the OR association plus the feature match on the cup's colour, size
-and shape units, each word weighted by its learned selectivity, :func:`seriate.words.child.word_weights`:
+The sentence's frame ("put <phrase> [and <phrase> ...] in <phrase>", the caretaker's pairing and
+pot sentences of :mod:`seriate.speech.grammar`, its structure words the describer's
+``FRAME_WORDS``) gives the roles, the moved cups and the recipient; which cup fills each role
+comes only from the child's word learner. Each phrase's words, their units at 1, respond on
+every cup the child sees (``WordLearner.referents``: the OR association plus the feature match
+on the cup's colour, size and shape units, each word weighted by its learned selectivity,
+:func:`seriate.words.child.word_weights`:
 the response ``R_l = sum_w c_w (A_wl + feature match)`` that gives the cue V^T_word of eq. 4 in
 ``seriate instruct "look at ..."``). The phrase binds the cup one of its words *names* for the
 child: the word the child would itself say for that cup (``speech.describer.cup_names``: of all
@@ -29,6 +30,12 @@ model "mcs") as its stored target states are. Its chain (shape the hand, grasp, 
 is the act's; no demonstration learned its precedence weights, so every link is the strongest
 (1: the order of the chain alone, "precedence is encoded in the relative order", 5.4).
 
+A conjunction ("put the red cup and the green cup in the blue cup", the caretaker's pot
+sentence, :func:`seriate.speech.grammar.parse_put`) gives one target state per moved phrase,
+each cup inside the recipient's structure, which may hold the other named cups (as a learned
+pot's later target states do); MCS's internal simulation orders them, not this module. A
+relative clause names a unit of nested cups, which a new table does not have: refused.
+
 Nothing here names a cup from a word: a child that never bound "red" to red cups cannot find
 "the red cup" (its other words, "the", "cup", set no cup apart).
 """
@@ -43,7 +50,7 @@ from .describer import FRAME_WORDS
 from .grammar import CupView
 from .instruction import InstructionError, check_phrase, named_cup
 
-PUT, IN = "put", "in"
+PUT, IN, AND = "put", "in", "and"
 LINKS = (1.0, 1.0, 1.0, 1.0)  # visible->shape, shape->grasp, grasp->carry, carry->nest (normalised)
 
 
@@ -52,43 +59,58 @@ def is_put(words: tuple[str, ...]) -> bool:
     return bool(words) and words[0] == PUT
 
 
+def put_parts(words: tuple[str, ...]) -> tuple[tuple[tuple[str, ...], ...], tuple[str, ...]]:
+    """(the moved cups' phrases, the recipient's phrase) of "put <phrase> [and <phrase> ...] in
+    <phrase>" (:func:`seriate.speech.grammar.parse_put`); InstructionError for a sentence of
+    another form and for a relative clause ("the yellow cup with the red cup in it": on a new
+    table no cup holds another, so no unit fits it; not followed)."""
+    from .grammar import ParseError, parse_put
+
+    try:
+        parsed = parse_put(words)
+    except ParseError as exc:
+        raise InstructionError(str(exc)) from None
+    if parsed.relative:
+        unit = next(u for u in parsed.units if len(u) > 1)
+        raise InstructionError(f"\"{' '.join(words)}\": a relative clause (\"{' '.join(unit[0])} with "
+                               f"{' '.join(unit[1])} in it\") names a unit of cups, and on a new table no cup "
+                               f"holds another: not followed")
+    return tuple(u[0] for u in parsed.units), parsed.recipient
+
+
 def put_phrases(words: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(moved phrase, recipient phrase) of "put <phrase> in <phrase>"; InstructionError for any
-    other put sentence (the conjunction and the relative clause are not followed yet)."""
-    body = words[1:]
-    if IN not in body:
-        raise InstructionError(f"\"{' '.join(words)}\": say where to put it (put the <cup> in the <cup>)")
-    other = [w for w in body if w in FRAME_WORDS and w != IN]
-    if body.count(IN) > 1 or other:
-        raise InstructionError(f"\"{' '.join(words)}\": only \"put the <cup> in the <cup>\" is followed "
-                               f"(not {', '.join(repr(w) for w in (other or [IN]))} in it)")
-    k = body.index(IN)
-    moved, into = body[:k], body[k + 1:]
-    if not moved or not into:
-        raise InstructionError(f"\"{' '.join(words)}\": name both cups (put the <cup> in the <cup>)")
-    return moved, into
+    """(moved phrase, recipient phrase) of the single form "put <phrase> in <phrase>"."""
+    moved, into = put_parts(words)
+    if len(moved) > 1:
+        raise InstructionError(f"\"{' '.join(words)}\": a conjunction, not \"put the <cup> in the <cup>\"")
+    return moved[0], into
 
 
 def check_put(words: tuple[str, ...], known: list[str],
-              table: list[CupView]) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """The two phrases of a put sentence, checked before anything runs (InstructionError): no
-    word the child knows; "put" or "in" never heard (it cannot know the sentence's form); a
-    cup no cup on the table fits; both phrases naming the same cup."""
-    moved, into = put_phrases(words)
+              table: list[CupView]) -> tuple[tuple[tuple[str, ...], ...], tuple[str, ...]]:
+    """The phrases of a put sentence (the moved cups', the recipient's), checked before anything
+    runs (InstructionError): no word the child knows; "put" or "in" (and "and" in a conjunction)
+    never heard (it cannot know the sentence's form); a cup no cup on the table fits; two phrases
+    naming the same cup."""
+    moved, into = put_parts(words)
     if not any(w in known for w in words):
         raise InstructionError(f"the child knows none of the words of \"{' '.join(words)}\" "
                                f"(it knows {len(known)} word forms: {', '.join(sorted(known)[:12])}"
                                f"{', ...' if len(known) > 12 else ''})")
-    for w in (PUT, IN):
+    form = "put the <cup> and the <cup> in the <cup>" if len(moved) > 1 else "put the <cup> in the <cup>"
+    for w in (PUT, IN) + ((AND,) if len(moved) > 1 else ()):
         if w not in known:
-            raise InstructionError(f"the child has never heard \"{w}\": it cannot follow "
-                                   f"\"put the <cup> in the <cup>\"")
-    for phrase in (moved, into):
+            raise InstructionError(f"the child has never heard \"{w}\": it cannot follow \"{form}\"")
+    phrases = (*moved, into)
+    for phrase in phrases:
         check_phrase(phrase, table)
-    a, b = named_cup(moved, table), named_cup(into, table)
-    if a is not None and a == b:
-        raise InstructionError(f"\"{' '.join(moved)}\" and \"{' '.join(into)}\" are the same cup: "
-                               f"a cup cannot go in itself")
+    cups = [named_cup(p, table) for p in phrases]
+    for i in range(len(phrases)):
+        for j in range(i + 1, len(phrases)):
+            if cups[i] is not None and cups[i] == cups[j]:
+                what = "a cup cannot go in itself" if j == len(phrases) - 1 else "a cup cannot be put in twice"
+                raise InstructionError(f"\"{' '.join(phrases[i])}\" and \"{' '.join(phrases[j])}\" are the same "
+                                       f"cup: {what}")
     return moved, into
 
 
@@ -152,11 +174,19 @@ def bind_phrase(learner, phrase: tuple[str, ...], cups: list[str], V_E: np.ndarr
                    cups[second] if second is not None else None, per_word, names[cups[best]])
 
 
-def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list[str], V_E: np.ndarray,
-              known: float, t: float = 0.0):
-    """(Goal, moved Binding, recipient Binding): the target state "moved cup inside recipient"
-    the child forms from the words it knows (InstructionError: a phrase it cannot bind, or both
-    binding the same cup). ``known``: the margin of a cup's name (``speech.known``)."""
+def form_goals(learner, moved: tuple[tuple[str, ...], ...], into: tuple[str, ...], cups: list[str],
+               V_E: np.ndarray, known: float, t: float = 0.0):
+    """(goals, moved Bindings, recipient Binding): one target state per moved phrase, the cup it
+    binds inside the cup the recipient's phrase binds (InstructionError: a phrase the child
+    cannot bind, or two phrases binding the same cup). ``known``: the margin of a cup's name
+    (``speech.known``).
+
+    The recipient of each goal is the structure the sentence describes: the recipient's cup with
+    the other moved cups, whichever of them are in it already (a learned pot's later target
+    states hold the cups put in before, :func:`seriate.model.retrieval.extract_goals`). Nothing
+    orders them: MCS's internal simulation (``retrieval.best_plan``) meets both in either order
+    (the first half from the recipient alone, the second in full), and its tie goes, as for
+    learned target states, to the earliest formed, the order the phrases were heard."""
     from ..model.retrieval import Goal
     from ..words.child import word_weights
     from .describer import cup_names
@@ -164,13 +194,28 @@ def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list
     weight = word_weights(learner)
     learner.add_objects(cups)
     names = cup_names(learner, list(cups), np.asarray(V_E, float), known, exclude=FRAME_WORDS)  # what it would say
-    a = bind_phrase(learner, moved, cups, V_E, weight, names)
-    b = bind_phrase(learner, into, cups, V_E, weight, names)
-    if a.cup == b.cup:
-        raise InstructionError(f"\"{' '.join(moved)}\" and \"{' '.join(into)}\" bind the same cup for the child "
-                               f"({a.cup}): a cup cannot go in itself")
-    goal = Goal(0, ((), (), (), ()), LINKS, (a.cup,), (b.cup,), 1.0, float(t))
-    return goal, a, b
+    moved_b = [bind_phrase(learner, p, cups, V_E, weight, names) for p in moved]
+    into_b = bind_phrase(learner, into, cups, V_E, weight, names)
+    bound = [*moved_b, into_b]
+    for i in range(len(bound)):
+        for j in range(i + 1, len(bound)):
+            if bound[i].cup == bound[j].cup:
+                what = "a cup cannot go in itself" if j == len(bound) - 1 else "a cup cannot be put in twice"
+                raise InstructionError(f"\"{' '.join(bound[i].phrase)}\" and \"{' '.join(bound[j].phrase)}\" bind "
+                                       f"the same cup for the child ({bound[i].cup}): {what}")
+    goals = []
+    for k, a in enumerate(moved_b):
+        others = tuple(b.cup for b in moved_b if b is not a)
+        goals.append(Goal(k, ((), (), (), ()), LINKS, (a.cup,), (into_b.cup, *others), 1.0, float(t)))
+    return goals, moved_b, into_b
 
 
-__all__ = ["Binding", "bind_phrase", "check_put", "form_goal", "is_put", "put_phrases"]
+def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list[str], V_E: np.ndarray,
+              known: float, t: float = 0.0):
+    """(Goal, moved Binding, recipient Binding): the target state "moved cup inside recipient"
+    of the single form (:func:`form_goals` with one moved phrase)."""
+    goals, (a,), b = form_goals(learner, (moved,), into, cups, V_E, known, t)
+    return goals[0], a, b
+
+
+__all__ = ["Binding", "bind_phrase", "check_put", "form_goal", "form_goals", "is_put", "put_parts", "put_phrases"]

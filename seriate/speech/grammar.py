@@ -86,6 +86,84 @@ def put_sentence(units: list[list[CupView]], recipient: CupView, table: list[Cup
     return tuple(words)
 
 
+#: the structure words of a put sentence (the rest are its noun phrases' words)
+PUT, IN, AND, WITH, IT = "put", "in", "and", "with", "it"
+STRUCTURE_WORDS = (PUT, IN, AND, WITH, IT)
+
+
+class ParseError(ValueError):
+    """A put sentence not of the grammar's form."""
+
+
+@dataclass(frozen=True)
+class PutParse:
+    """A put sentence read back: ``units`` each a tuple of noun phrases (a single cup: one phrase;
+    a relative clause: its head, then the cup inside it, ..., outermost first, as
+    :func:`unit_words` says them), ``recipient`` the recipient's phrase."""
+
+    units: tuple[tuple[tuple[str, ...], ...], ...]
+    recipient: tuple[str, ...]
+
+    @property
+    def conjunction(self) -> bool:
+        return len(self.units) > 1
+
+    @property
+    def relative(self) -> bool:
+        return any(len(u) > 1 for u in self.units)
+
+
+def parse_put(words: tuple[str, ...]) -> PutParse:
+    """The inverse of :func:`put_sentence` (parsing only):
+
+        sentence := "put" unit ("and" unit)* "in" phrase
+        unit     := phrase ["with" unit "in" "it"]
+        phrase   := one or more words that are not structure words
+
+    ParseError (with what is missing) for anything else."""
+    said = " ".join(words)
+    if not words or words[0] != PUT:
+        raise ParseError(f'"{said}" is not a put sentence')
+    pos = [1]
+
+    def peek() -> str | None:
+        return words[pos[0]] if pos[0] < len(words) else None
+
+    def expect(w: str, what: str) -> None:
+        if peek() != w:
+            raise ParseError(f'"{said}": {what}')
+        pos[0] += 1
+
+    def phrase(what: str) -> tuple[str, ...]:
+        start = pos[0]
+        while peek() is not None and peek() not in STRUCTURE_WORDS:
+            pos[0] += 1
+        if pos[0] == start:
+            raise ParseError(f'"{said}": {what}')
+        return tuple(words[start:pos[0]])
+
+    def unit() -> tuple[tuple[str, ...], ...]:
+        head = phrase("name the cup to put (put the <cup> in the <cup>)")
+        if peek() != WITH:
+            return (head,)
+        pos[0] += 1
+        inner = unit()
+        expect(IN, 'a relative clause ends "... with the <cup> in it"')
+        expect(IT, 'a relative clause ends "... with the <cup> in it"')
+        return (head, *inner)
+
+    units = [unit()]
+    while peek() == AND:
+        pos[0] += 1
+        units.append(unit())
+    expect(IN, "say where to put it (put the <cup> in the <cup>)")
+    recipient = phrase("name the cup to put it in (put the <cup> in the <cup>)")
+    if peek() is not None:
+        raise ParseError(f'"{said}": "{" ".join(words[pos[0]:])}" after the recipient is not of the form '
+                         f'"put the <cup> [and the <cup> ...] in the <cup>"')
+    return PutParse(tuple(units), recipient)
+
+
 def distractor_sentence(rng) -> tuple[str, ...]:
     """A sentence about nothing in view (speech.noise): "look at the orange ball"."""
     return ("look", "at", "the", str(rng.choice(DISTRACTOR_COLOURS)), str(rng.choice(DISTRACTOR_NOUNS)))

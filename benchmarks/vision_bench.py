@@ -46,7 +46,7 @@ def main() -> int:
         for name, q in zip((j[0], j[3]), CHILD_ARMS_FORWARD):
             p.resetJointState(child.body_id, child.joint_index[name], q, physicsClientId=scene.client)
     cfg = CameraConfig(width=args.width, height=args.height)
-    cam = CameraSource(watch_from_scene(scene), cfg, scene.dt)
+    cam = CameraSource(watch_from_scene(scene), cfg, scene.dt, reuse=False)  # a still scene: draw every frame
     frame = cam.capture(0.0)
     in_view = int(frame.visible.sum())
 

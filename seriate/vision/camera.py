@@ -160,9 +160,22 @@ class EyeCamera:
             "move the eye or the object"
         )
 
-    def render(self) -> EyeImage:
+    def render(self, previous: EyeImage | None = None) -> EyeImage:
+        """The eye's image of the scene now. ``previous``: this eye's last image, when nothing
+        TinyRenderer draws has moved since it was drawn (``CameraSource.scene_key``): it is
+        returned instead of drawing the same pixels again, if the eye's pose is exactly the
+        one it was drawn from. The pose is read and the clearance checked every time."""
         eye, forward, up = self.pose()
         self.check_clearance(eye, forward, up)
+        if (previous is not None and np.array_equal(previous.eye, eye) and np.array_equal(previous.forward, forward)
+                and np.array_equal(previous.up, up)):
+            return previous
+        return self.draw(eye, forward, up)
+
+    def draw(self, eye: np.ndarray, forward: np.ndarray, up: np.ndarray) -> EyeImage:
+        """TinyRenderer's colour, depth and segmentation images from the eye pose given (no
+        clearance check: ``render``). The arrays are read-only: an image may be handed out again
+        (``render(previous)``), so whoever wants to change one works on a copy."""
         view = p.computeViewMatrix(
             eye.tolist(), (eye + forward).tolist(), up.tolist(), physicsClientId=self.client
         )
@@ -184,14 +197,11 @@ class EyeCamera:
         except p.error as exc:
             raise VisionError(f"eye {self.name!r}: rendering failed ({exc})") from None
         h, w = cfg.height, cfg.width
-        return EyeImage(
-            rgb=np.asarray(rgb, dtype=np.uint8).reshape(h, w, 4),
-            depth=np.asarray(depth, dtype=np.float32).reshape(h, w),
-            seg=np.asarray(seg, dtype=np.int32).reshape(h, w),
-            eye=eye,
-            forward=forward,
-            up=up,
-        )
+        arrays = (np.asarray(rgb, dtype=np.uint8).reshape(h, w, 4), np.asarray(depth, dtype=np.float32).reshape(h, w),
+                  np.asarray(seg, dtype=np.int32).reshape(h, w), eye, forward, up)
+        for a in arrays:
+            a.flags.writeable = False
+        return EyeImage(*arrays)
 
 
 def pose_axes(pos, orn, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

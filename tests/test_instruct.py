@@ -216,7 +216,7 @@ def test_put_sentence_form_and_checks_before_anything_runs():
     words = sentence_words("Put the small red cup in the big blue cup.")
     assert is_put(words) and not is_put(sentence_words("look at the red cup"))
     assert put_phrases(words) == (("the", "small", "red", "cup"), ("the", "big", "blue", "cup"))
-    assert check_put(words, known, table) == ((put_phrases(words)[0],), put_phrases(words)[1])
+    assert check_put(words, known, table) == (((put_phrases(words)[0],),), put_phrases(words)[1])
     for sentence, message in [("put the red cup", "say where to put it"),
                               ("put the yellow cup with the red cup in it in the blue cup",
                                "a relative clause"),

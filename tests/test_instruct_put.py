@@ -77,7 +77,8 @@ def test_conjunction_checks_before_anything_runs():
 
     table, known = table_of(5), taught_conj_child().words
     words = sentence_words("put the red cup and the green cup in the blue cup")
-    assert check_put(words, known, table) == ((("the", "red", "cup"), ("the", "green", "cup")), ("the", "blue", "cup"))
+    assert check_put(words, known, table) == (((("the", "red", "cup"),), (("the", "green", "cup"),)),
+                                              ("the", "blue", "cup"))
     with pytest.raises(InstructionError, match="a conjunction"):
         put_phrases(words)
     for sentence, message in [
@@ -239,3 +240,102 @@ def test_acceptance_put_two_named_cups_in_the_named_cup_after_ten_narrated_demon
     print(f"conjunction acceptance, layouts {CONJ_LAYOUTS[0]}-{CONJ_LAYOUTS[-1]} (children of {TRAIN_SEEDS[0]}-"
           f"{TRAIN_SEEDS[-1]}): built {sum(built)} of {len(built)}, goals bound to the named cups {sum(bound)}")
     assert np.mean(built) >= 0.8, f"built {sum(built)} of {len(built)} (goals bound to the named cups {sum(bound)})"
+
+
+# -- several sentences in order on one table: the relative clause's unit from the goals before it ---
+def taught_rel_child():
+    """taught_conj_child that has also heard "with" and "it" with everything."""
+    L = taught_conj_child()
+    L.add_words(["with", "it"])
+    for w in ("with", "it"):
+        k = L.words.index(w)
+        L.A[0, k] = 0.1
+        L._m[0, k] = 1.0
+        L._B[0, k] = test_instruct.CUP_UNITS.mean(axis=0)
+    return L
+
+
+def test_a_relative_clause_binds_the_unit_the_goals_before_it_build():
+    """"put the red cup in the yellow cup", then "put the cup with the red cup in it in the blue
+    cup": the head is the cup the first goal puts the red cup in (the yellow one), and the second
+    goal moves that unit, as a learned subassembly's does; MCS plans the first goal first (the
+    unit does not exist before). What cannot be followed is refused."""
+    from seriate.model.retrieval import best_plan
+    from seriate.speech.config import SpeechConfig
+    from seriate.speech.goal import check_put, form_sequence_goals
+
+    V_E, known, table = cup_V_E(), SpeechConfig().known, table_of(5)
+    L = taught_rel_child()
+
+    def sentences(*ss):
+        return [check_put(sentence_words(s), L.words, table, first=(k == 0)) for k, s in enumerate(ss)]
+    first = "put the red cup in the yellow cup"
+    goals, bound = form_sequence_goals(L, sentences(first, "put the cup with the red cup in it in the blue cup"),
+                                       CUPS, V_E, known)
+    assert [(g.unit, g.recipient) for g in goals] == [(("cup0",), ("cup1",)), (("cup1", "cup0"), ("cup3",))]
+    (units2, into2) = bound[1]
+    assert [b.cup for b in units2[0]] == ["cup1", "cup0"] and units2[0][0].holds == "cup0" and into2.cup == "cup3"
+    plan, unmet = best_plan(list(reversed(goals)), {c: None for c in CUPS})
+    assert [g.k for g in plan] == [0, 1] and not unmet  # the unit exists only after the first goal
+    goals, _b = form_sequence_goals(L, sentences(first, "put the yellow cup with the red cup in it in the blue cup"),
+                                    CUPS, V_E, known)  # its head's own name agrees
+    assert goals[1].unit == ("cup1", "cup0")
+    for later, message in [("put the cup with the green cup in it in the blue cup", "knows no cup with cup2 in it"),
+                           ("put the green cup with the red cup in it in the blue cup",
+                            "is cup2 for the child, but the cup its goals put cup0 in is cup1"),
+                           ("put the red cup in the blue cup", "cup0 (\"the red cup\") is in cup1 by then")]:
+        with pytest.raises(InstructionError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            form_sequence_goals(L, sentences(first, later), CUPS, V_E, known)
+    with pytest.raises(InstructionError, match="a relative clause"):  # first: a new table has no unit
+        check_put(sentence_words("put the cup with the red cup in it in the blue cup"), L.words, table)
+    with pytest.raises(InstructionError, match='never heard "with"'):
+        check_put(sentence_words("put the cup with the red cup in it in the blue cup"),
+                  [w for w in L.words if w != "with"], table, first=False)
+
+
+@pytest.fixture
+def rel_child_file(tmp_path):
+    path = tmp_path / "rel_child.json"
+    taught_rel_child().save(path)
+    return path
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["put the cup with the red cup in it in the green cup"], "a relative clause"),
+    (["put the red cup in the yellow cup", "--then", "look at the red cup"], "only put sentences"),
+    (["put the red cup in the yellow cup", "--then", "put the cup with the green cup in it in the yellow cup"],
+     "knows no cup with cup2 in it"),
+])
+def test_several_sentences_bad_input_is_one_line_exit_2_and_nothing_moves(rel_child_file, tmp_path, capsys,
+                                                                            monkeypatch, argv, message):
+    import seriate.episode
+
+    def no_imitation(*a, **k):
+        raise AssertionError("the child acted")
+    monkeypatch.setattr(seriate.episode, "imitate", no_imitation)
+    out = tmp_path / "run"
+    assert exit_code(["instruct", "--child", str(rel_child_file), *argv, "--cups", "3", "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+    assert not out.exists()
+
+
+def test_put_a_cup_in_a_cup_then_that_unit_in_a_third_with_the_arm(rel_child_file, tmp_path, capsys):
+    """3 cups, ground truth, seed 1: "put the red cup in the yellow cup", then "put the cup with
+    the red cup in it in the green cup" on the same table: the child moves the red cup, then the
+    unit it made (a subassembly), judged from the world: cup2[cup1[cup0]]."""
+    out = tmp_path / "run"
+    assert main(["instruct", "--child", str(rel_child_file), "put the red cup in the yellow cup", "--then",
+                 "put the cup with the red cup in it in the green cup", "--cups", "3", "--seed", "1",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "the goal it formed: cup1 (yellow, with cup0 in it) in cup2 (green)" in text
+    assert "the sentence names cup1 with cup0 in it, in cup2: goal bound to them, world shows the unit in it" in text
+    res = json.loads((out / "instruct.json").read_text())
+    assert [s["built"] for s in res["steps"]] == [True, True] and res["built"] is True
+    assert res["steps"][1]["goals"][0]["unit"] == ["cup1", "cup0"]
+    assert [c["words"] for c in res["commands"]] == ["shape the hand", "grasp cup0", "carry cup0 to cup1",
+                                                     "shape the hand", "grasp cup1", "carry cup1 to cup2"]
+    cups = res["final_state"]["cups"]  # the world says so
+    assert [(cups[c]["parent"], cups[c]["relation"]) for c in ("cup0", "cup1", "cup2")] == \
+        [("cup1", "inside"), ("cup2", "inside"), (None, None)]

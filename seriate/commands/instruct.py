@@ -55,6 +55,9 @@ def add_arguments(parser) -> None:
                         help="the child's frames (default ground_truth)")
     parser.add_argument("--config", default=None, metavar="FILE", help="TOML configuration file")
     parser.add_argument("--out", default=None, metavar="DIR", help="output folder (default: none written)")
+    parser.add_argument("--then", action="append", default=[], metavar="SENTENCE",
+                        help='a put sentence heard after the ones before it, on the same table (repeatable), '
+                             'e.g. --then "put the cup with the red cup in it in the blue cup"')
 
 
 def instruction_config(config=None, seed=None, cups=None, source="ground_truth"):
@@ -89,6 +92,8 @@ class PutResult:
     attended: object  # speech.instruction.Attended: its attention while it heard the sentence
     episode: object  # episode.EpisodeResult of the imitation
     named: tuple  # ((moved cups...), recipient) the sentence names by the grammar (None: not one cup)
+    chains: list = None  # per moved phrase the Bindings of its unit (a relative clause: head first)
+    named_units: tuple = None  # per moved phrase the cups its unit names by the grammar (outer first)
 
     @property
     def conjunction(self) -> bool:
@@ -105,6 +110,8 @@ class PutResult:
         moved, into = self.named
         if None in moved or into is None:
             return None
+        if self.units is not None and self.named_units is not None and tuple(self.units) != tuple(self.named_units):
+            return False
         return tuple(b.cup for b in self.moved) == tuple(moved) and self.into.cup == into
 
     def shows(self) -> dict[str, str] | None:
@@ -125,17 +132,35 @@ class PutResult:
         return out
 
     @property
+    def units(self) -> list | None:
+        """Per moved phrase the cups of its unit as the child bound them (outer first)."""
+        return None if self.chains is None else [tuple(b.cup for b in c) for c in self.chains]
+
+    @property
+    def relative(self) -> bool:
+        return any(len(u) > 1 for u in (self.named_units or ()))
+
+    @property
     def built(self) -> bool | None:
         """Does the world show what the sentence names? A single put: the named cup directly inside
         the named recipient (the pairing's judge, ``world.demonstration.judge``). A conjunction:
         the recipient on the table and each named cup inside it, directly or inside a cup inside
-        it (the pot's judge there: a pot of graded cups nests the later ones in the earlier)."""
+        it (the pot's judge there: a pot of graded cups nests the later ones in the earlier). A
+        relative clause: the unit's cups each directly inside the next, its head directly inside
+        the recipient (the subassembly's judge)."""
         shows = self.shows()
         if shows is None:
             return None
+        final = self.episode.final
+        if self.relative:
+            for chain in self.named_units:
+                if None in chain or not all(final.parent.get(a) == b and final.relation.get(a) == "inside"
+                                            for a, b in zip(chain[1:], chain)):
+                    return False
+            return all(v == "directly" for v in shows.values())
         if not self.conjunction:
             return all(v == "directly" for v in shows.values())
-        return self.episode.final.parent.get(self.named[1]) is None and all(v != "no" for v in shows.values())
+        return final.parent.get(self.named[1]) is None and all(v != "no" for v in shows.values())
 
 
 def listen_seconds(words, words_cfg) -> float:
@@ -148,20 +173,30 @@ def listen_seconds(words, words_cfg) -> float:
 def instruct_put(cfg, learner, sentence: str, seed: int, timings=None) -> PutResult:
     """The child in a new layout from ``seed`` hears the put ``sentence``, forms its goal from the
     words it knows and acts (InstructionError for bad input, raised before the arm moves)."""
+    return instruct_puts(cfg, learner, [sentence], seed, timings)[0]
+
+
+def instruct_puts(cfg, learner, sentences: list[str], seed: int, timings=None) -> list[PutResult]:
+    """The child in a new layout from ``seed`` hears the put ``sentences`` in order, forms the
+    goals of each from the words it knows (a relative clause's unit from the goals of the
+    sentences before it), and acts on all of them, one table (InstructionError for bad input,
+    raised before the arm moves). One PutResult per sentence, judged from the same final world."""
     import copy
 
     from ..episode import Timings, imitate
     from ..imitation.learning import Learned
     from ..imitation.perception import SignatureMemory
     from ..model.structure import LearnedStructure
-    from ..speech.goal import check_put, form_goals
+    from ..speech.goal import check_put, form_sequence_goals
     from ..speech.instruction import InstructionError, attend, named_cup, reach_frames, sentence_words, table_of
     from ..words.config import WordsConfig
     from ..words.perception import saliency_weights
 
-    words = sentence_words(sentence)
+    said = [sentence_words(s) for s in sentences]
     table = table_of(cfg.world.n_cups)
-    moved, into = check_put(words, learner.words, table)  # bad input: before anything runs
+    parsed = [check_put(w, learner.words, table, first=(k == 0)) for k, w in enumerate(said)]  # before anything
+    named = _named_units(parsed, table)
+    words = tuple(w for ws in said for w in ws)  # heard one after the other
     wcfg = learner.cfg if learner.cfg else WordsConfig()
     frames, table = reach_frames(cfg, seed, listen_seconds(words, wcfg))
     if not frames:
@@ -174,14 +209,42 @@ def instruct_put(cfg, learner, sentence: str, seed: int, timings=None) -> PutRes
     V_E = memory.mean()[[ids.index(c) for c in cups]].reshape(len(cups), 3, 3)  # colour, size, shape units
     att = attend(frames, copy.deepcopy(learner), words, cfg.model, wcfg, cfg.speech.known,
                  onset=float(frames[0].t) + ONSET_AFTER_READY)
-    goals, a, b = form_goals(learner, moved, into, cups, V_E, cfg.speech.known, float(frames[-1].t))
+    goals, bound = form_sequence_goals(learner, parsed, cups, V_E, cfg.speech.known, float(frames[-1].t))
     n = len(ids)
     structure = LearnedStructure(tuple(ids), [], np.zeros(0, bool), np.zeros((0, n), bool), np.zeros(0),
                                  np.zeros((0, 3)), np.zeros((0, 0)), np.zeros(0), saliency_weights(cfg.model),
                                  att.trace)
     learned = Learned(structure, memory, goals, len(frames))
     res = imitate(cfg, learned, MODEL, seed, None, True, timings or Timings())
-    return PutResult(words, goals, a, b, att, res, (tuple(named_cup(p, table) for p in moved), named_cup(into, table)))
+    out, k = [], 0
+    for ws, (units_b, into_b), (units_n, into_n) in zip(said, bound, named):
+        mine = goals[k:k + len(units_b)]
+        k += len(units_b)
+        out.append(PutResult(ws, mine, [u[0] for u in units_b], into_b, att, res,
+                             (tuple(u[0] for u in units_n), into_n), units_b, units_n))
+    return out
+
+
+def _named_units(parsed, table) -> list:
+    """Per sentence ((the cups each unit names, outer first), recipient) by the grammar (for judging,
+    never given to the child): a relative clause's head "the cup" is the cup the earlier sentences
+    named the inner cup's recipient; None where a phrase names no single cup."""
+    from ..speech.instruction import named_cup
+
+    parent: dict = {}
+    out = []
+    for units, into in parsed:
+        r = named_cup(into, table)
+        named_units = []
+        for unit in units:
+            chain = [named_cup(unit[-1], table)]
+            for head in reversed(unit[:-1]):
+                chain.insert(0, named_cup(head, table) or parent.get(chain[0]))
+            named_units.append(tuple(chain))
+        for chain in named_units:
+            parent[chain[0]] = r
+        out.append((tuple(named_units), r))
+    return out
 
 
 def run(args) -> int:
@@ -203,8 +266,10 @@ def run(args) -> int:
     from ..speech.goal import is_put
     from ..speech.instruction import sentence_words
 
+    if args.then and not all(is_put(sentence_words(s)) for s in [args.sentence, *args.then]):
+        raise SeriateError("--then: only put sentences are heard one after another")
     if is_put(sentence_words(args.sentence)):
-        return run_put(cfg, learner, args.sentence, seed, folder)
+        return run_put(cfg, learner, [args.sentence, *args.then], seed, folder)
     att, table, target = instruct(cfg, learner, args.sentence, seed)
     (a, b), = att.heard
     print(f'the child hears "{" ".join(att.words)}" from {a:.1f} s to {b:.1f} s ({cfg.world.n_cups} cups, '
@@ -246,28 +311,88 @@ def _colour(table, cup) -> str:
     return next((c.colour for c in table if c.name == cup), "?")
 
 
-def run_put(cfg, learner, sentence: str, seed: int, folder) -> int:
-    """``seriate instruct "put ... in ..."``: print and write what the child did."""
+def run_put(cfg, learner, sentences: list[str], seed: int, folder) -> int:
+    """``seriate instruct "put ... in ..." [--then "put ..."]``: print and write what the child did."""
     from ..errors import SeriateError
     from ..speech.instruction import table_of
 
-    r = instruct_put(cfg, learner, sentence, seed)
-    table, ep, gs = table_of(cfg.world.n_cups), r.episode, r.goals
-    print(f'the child hears "{" ".join(r.words)}" ({cfg.world.n_cups} cups in its reach, new layout, seed {seed}, '
+    results = instruct_puts(cfg, learner, sentences, seed)
+    table, r0 = table_of(cfg.world.n_cups), results[0]
+    ep = r0.episode
+    heard = '", then "'.join(" ".join(r.words) for r in results)
+    print(f'the child hears "{heard}" ({cfg.world.n_cups} cups in its reach, new layout, seed {seed}, '
           f"no demonstration)")
-    formed = "; ".join(f"{g.top} ({_colour(table, g.top)}) in {g.into} ({_colour(table, g.into)})"
-                       + (f" that may hold {', '.join(g.recipient[1:])}" if len(g.recipient) > 1 else "") for g in gs)
-    print(f"the goal{'s' if len(gs) > 1 else ''} it formed: {formed}")
-    for k, bnd in enumerate(r.moved):
-        role = "moved cup" if len(r.moved) == 1 else f"moved cup {k + 1}"
-        print(f'  {role} "{" ".join(bnd.phrase)}": {bnd.text()}')
-    print(f'  recipient "{" ".join(r.into.phrase)}": {r.into.text()}')
+    for r in results:
+        if len(results) > 1:
+            print(f'"{" ".join(r.words)}":')
+        _print_goals(r, table)
     print(f"what it did: {ep.actions_text() or 'nothing'}" + (f" ({ep.error})" if ep.error else ""))
     print(f"the world shows: {ep.structure_text()}")
+    for r in results:
+        _print_judgement(r)
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+        files = [RESULT_FILE]
+        gs = [g for r in results for g in r.goals]
+        try:
+            from ..imitation.figures import timeline_figure
+            from ..model.figures import attention_figure
+
+            named_ids = [r0.attended.object_ids.index(o) for o in dict.fromkeys([g.top for g in gs] + [gs[0].into])]
+            title = f'Figure 3: the child hears "{heard}" (word cue dashed, words heard shaded)'
+            attention_figure(r0.attended.structure, folder / "fig3_attention.png", objects=named_ids[:4], title=title)
+            files.append("fig3_attention.png")
+            if ep.retrieval_log:
+                timeline_figure(ep.retrieval_log, gs, folder / "fig5_timeline.png",
+                                f"{MODEL}, goal{'s' if len(gs) > 1 else ''} from words: {ep.actions_text()}")
+                files.append("fig5_timeline.png")
+        except SeriateError as exc:
+            print(f"figures: not drawn ({exc})")
+        out = {"seed": seed, "n_cups": cfg.world.n_cups, "model": MODEL}
+        if len(results) == 1:
+            out.update({"sentence": list(r0.words), **_sentence_json(r0)})
+        else:
+            out.update({"sentences": [list(r.words) for r in results],
+                        "steps": [{"sentence": list(r.words), **_sentence_json(r)} for r in results],
+                        "built": all(r.built for r in results)})
+        out.update({
+            "actions": ep.actions_text(),
+            "commands": [{"t": round(c.t, 3), "words": c.words(), "ok": ok} for c, ok, _ in ep.commands],
+            "structure": ep.structure_text(), "error": ep.error,
+            "final_state": ep.final.to_dict() if ep.final is not None else None,
+            "imitation_time": round(ep.imitation_time, 3), "files": files,
+        })
+        (folder / RESULT_FILE).write_text(json.dumps(out, indent=1) + "\n")
+        print(f"output folder: {folder}")
+    return 0
+
+
+def _print_goals(r: PutResult, table) -> None:
+    gs = r.goals
+
+    def unit_text(g) -> str:
+        inside = f", with {', '.join(g.unit[1:])} in it" if len(g.unit) > 1 else ""
+        return f"{g.top} ({_colour(table, g.top)}{inside})"
+    formed = "; ".join(f"{unit_text(g)} in {g.into} ({_colour(table, g.into)})"
+                       + (f" that may hold {', '.join(g.recipient[1:])}" if len(g.recipient) > 1 else "") for g in gs)
+    print(f"the goal{'s' if len(gs) > 1 else ''} it formed: {formed}")
+    for k, chain in enumerate(r.chains):
+        role = "moved cup" if len(r.chains) == 1 else f"moved cup {k + 1}"
+        for j, bnd in enumerate(chain):
+            print(f'  {role if j == 0 else "  inside it"} "{" ".join(bnd.phrase)}": {bnd.text()}')
+    print(f'  recipient "{" ".join(r.into.phrase)}": {r.into.text()}')
+
+
+def _print_judgement(r: PutResult) -> None:
     (moved, into), shows = r.named, r.shows()
     if r.built is None:
-        print("the sentence names no single cup for each phrase on this table: not judged")
-    elif len(gs) == 1:
+        print(f'"{" ".join(r.words)}" names no single cup for each phrase on this table: not judged')
+    elif r.relative:
+        chains = "; ".join(f"{u[0]} with {' in '.join(u[1:])} in it" for u in r.named_units)
+        print(f"the sentence names {chains}, in {into}: "
+              f"goal {'bound to them' if r.goal_named else 'NOT bound to them'}, "
+              f"world {'shows the unit in it' if r.built else 'does NOT show the unit in it'}")
+    elif len(r.goals) == 1:
         print(f"the sentence names {moved[0]} in {into}: "
               f"goal {'bound to them' if r.goal_named else 'NOT bound to them'}, "
               f"world {'shows the pair' if r.built else 'does NOT show the pair'}")
@@ -276,41 +401,19 @@ def run_put(cfg, learner, sentence: str, seed: int, folder) -> int:
         print(f"the sentence names {' and '.join(moved)} in {into}: goals "
               f"{'bound to them' if r.goal_named else 'NOT bound to them'}; the world: {inside}; "
               f"{'shows' if r.built else 'does NOT show'} what was asked")
-    if folder is not None:
-        folder.mkdir(parents=True, exist_ok=True)
-        files = [RESULT_FILE]
-        try:
-            from ..imitation.figures import timeline_figure
-            from ..model.figures import attention_figure
 
-            named_ids = [r.attended.object_ids.index(o) for o in dict.fromkeys([g.top for g in gs] + [gs[0].into])]
-            title = f'Figure 3: the child hears "{" ".join(r.words)}" (word cue dashed, words heard shaded)'
-            attention_figure(r.attended.structure, folder / "fig3_attention.png", objects=named_ids[:4], title=title)
-            files.append("fig3_attention.png")
-            if ep.retrieval_log:
-                timeline_figure(ep.retrieval_log, gs, folder / "fig5_timeline.png",
-                                f"{MODEL}, goal{'s' if len(gs) > 1 else ''} from words: {ep.actions_text()}")
-                files.append("fig5_timeline.png")
-        except SeriateError as exc:
-            print(f"figures: not drawn ({exc})")
-        g = gs[0]
-        out = {"sentence": list(r.words), "seed": seed, "n_cups": cfg.world.n_cups, "model": MODEL}
-        if len(gs) == 1:  # the single form, as before
-            out.update({"goal": {"moved": g.top, "recipient": g.into, "described": g.describe()},
-                        "bindings": {"moved": r.moved[0].to_dict(), "recipient": r.into.to_dict()},
-                        "named": {"moved": moved[0], "recipient": into}})
-        else:
-            out.update({"goals": [{"moved": x.top, "recipient": x.into, "recipient_structure": list(x.recipient),
-                                   "described": x.describe()} for x in gs],
-                        "bindings": {"moved": [b.to_dict() for b in r.moved], "recipient": r.into.to_dict()},
-                        "named": {"moved": list(moved), "recipient": into}})
-        out.update({
-            "goal_named": r.goal_named, "actions": ep.actions_text(),
-            "commands": [{"t": round(c.t, 3), "words": c.words(), "ok": ok} for c, ok, _ in ep.commands],
-            "structure": ep.structure_text(), "inside": shows, "built": r.built, "error": ep.error,
-            "final_state": ep.final.to_dict() if ep.final is not None else None,
-            "imitation_time": round(ep.imitation_time, 3), "files": files,
-        })
-        (folder / RESULT_FILE).write_text(json.dumps(out, indent=1) + "\n")
-        print(f"output folder: {folder}")
-    return 0
+
+def _sentence_json(r: PutResult) -> dict:
+    (moved, into), g = r.named, r.goals[0]
+    if len(r.goals) == 1 and not r.relative:  # the single form, as before
+        out = {"goal": {"moved": g.top, "recipient": g.into, "described": g.describe()},
+               "bindings": {"moved": r.moved[0].to_dict(), "recipient": r.into.to_dict()},
+               "named": {"moved": moved[0], "recipient": into}}
+    else:
+        out = {"goals": [{"moved": x.top, "unit": list(x.unit), "recipient": x.into,
+                          "recipient_structure": list(x.recipient), "described": x.describe()} for x in r.goals],
+               "bindings": {"moved": [b.to_dict() for b in r.moved], "recipient": r.into.to_dict(),
+                            "units": [[b.to_dict() for b in chain] for chain in r.chains]},
+               "named": {"moved": list(moved), "units": [list(u) for u in r.named_units or ()], "recipient": into}}
+    out.update({"goal_named": r.goal_named, "inside": r.shows(), "built": r.built})
+    return out

@@ -50,7 +50,7 @@ from .describer import FRAME_WORDS
 from .grammar import CupView
 from .instruction import InstructionError, check_phrase, named_cup
 
-PUT, IN, AND = "put", "in", "and"
+PUT, IN, AND, WITH, IT = "put", "in", "and", "with", "it"
 LINKS = (1.0, 1.0, 1.0, 1.0)  # visible->shape, shape->grasp, grasp->carry, carry->nest (normalised)
 
 
@@ -86,22 +86,44 @@ def put_phrases(words: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...
     return moved[0], into
 
 
-def check_put(words: tuple[str, ...], known: list[str],
-              table: list[CupView]) -> tuple[tuple[tuple[str, ...], ...], tuple[str, ...]]:
-    """The phrases of a put sentence (the moved cups', the recipient's), checked before anything
-    runs (InstructionError): no word the child knows; "put" or "in" (and "and" in a conjunction)
-    never heard (it cannot know the sentence's form); a cup no cup on the table fits; two phrases
-    naming the same cup."""
-    moved, into = put_parts(words)
+def put_units(words: tuple[str, ...], first: bool = True):
+    """(units, recipient phrase) of a put sentence, each unit a tuple of phrases (a cup, or a
+    relative clause's head then the cups inside it); InstructionError for a sentence of another
+    form, and for a relative clause in a first sentence (on a new table no cup holds another)."""
+    from .grammar import ParseError, parse_put
+
+    try:
+        parsed = parse_put(words)
+    except ParseError as exc:
+        raise InstructionError(str(exc)) from None
+    if parsed.relative and first:
+        unit = next(u for u in parsed.units if len(u) > 1)
+        raise InstructionError(f"\"{' '.join(words)}\": a relative clause (\"{' '.join(unit[0])} with "
+                               f"{' '.join(unit[1])} in it\") names a unit of cups, and on a new table no cup "
+                               f"holds another: say first what to put in what (several sentences, in order)")
+    return parsed.units, parsed.recipient
+
+
+def check_put(words: tuple[str, ...], known: list[str], table: list[CupView],
+              first: bool = True) -> tuple[tuple[tuple[tuple[str, ...], ...], ...], tuple[str, ...]]:
+    """(units, recipient phrase) of a put sentence (:func:`put_units`), checked before anything
+    runs (InstructionError): no word the child knows; "put" or "in" (and "and" in a conjunction,
+    "with" and "it" in a relative clause) never heard (it cannot know the sentence's form); a cup
+    no cup on the table fits; two phrases naming the same cup. ``first``: the first sentence (a
+    relative clause needs an earlier one)."""
+    units, into = put_units(words, first)
     if not any(w in known for w in words):
         raise InstructionError(f"the child knows none of the words of \"{' '.join(words)}\" "
                                f"(it knows {len(known)} word forms: {', '.join(sorted(known)[:12])}"
                                f"{', ...' if len(known) > 12 else ''})")
-    form = "put the <cup> and the <cup> in the <cup>" if len(moved) > 1 else "put the <cup> in the <cup>"
-    for w in (PUT, IN) + ((AND,) if len(moved) > 1 else ()):
+    form = "put the <cup> and the <cup> in the <cup>" if len(units) > 1 else "put the <cup> in the <cup>"
+    needed = (PUT, IN) + ((AND,) if len(units) > 1 else ())
+    if any(len(u) > 1 for u in units):
+        form, needed = "put the <cup> with the <cup> in it in the <cup>", needed + (WITH, IT)
+    for w in needed:
         if w not in known:
             raise InstructionError(f"the child has never heard \"{w}\": it cannot follow \"{form}\"")
-    phrases = (*moved, into)
+    phrases = (*(p for u in units for p in u), into)
     for phrase in phrases:
         check_phrase(phrase, table)
     cups = [named_cup(p, table) for p in phrases]
@@ -111,7 +133,7 @@ def check_put(words: tuple[str, ...], known: list[str],
                 what = "a cup cannot go in itself" if j == len(phrases) - 1 else "a cup cannot be put in twice"
                 raise InstructionError(f"\"{' '.join(phrases[i])}\" and \"{' '.join(phrases[j])}\" are the same "
                                        f"cup: {what}")
-    return moved, into
+    return units, into
 
 
 @dataclass(frozen=True)
@@ -126,9 +148,11 @@ class Binding:
     # per known word: its weight c_w, its weighted response on ``cup``, its margin over its next cup
     words: dict[str, dict[str, float]]
     name: str | None = None  # the word of the phrase that is the child's own name for ``cup``
+    holds: str | None = None  # a relative clause's head: bound as the cup that holds this one
 
     def to_dict(self) -> dict:
-        return {"phrase": list(self.phrase), "cup": self.cup, "name": self.name, "margin": round(self.margin, 5),
+        return {"phrase": list(self.phrase), "cup": self.cup, "name": self.name, "holds": self.holds,
+                "margin": None if np.isnan(self.margin) else round(self.margin, 5),
                 "runner_up": self.runner_up, "response": {c: round(v, 5) for c, v in self.response.items()},
                 "words": self.words}
 
@@ -136,6 +160,9 @@ class Binding:
         """'cup0 <- "small" 0.012 (+0.004), "red" 0.051 (+0.040); margin 0.047 over cup1; its name "red"'
         (each word's weighted response on the cup and its margin over the word's next cup)."""
         ws = ", ".join(f'"{w}" {d["response"]:.3f} ({d["margin"]:+.3f})' for w, d in self.words.items())
+        if self.holds is not None:
+            return f"{self.cup}, the cup the child's goals put {self.holds} in" + (f' (its name "{self.name}")'
+                                                                                  if self.name else "")
         return (f"{self.cup} <- {ws or 'no known word'}; margin {self.margin:.3f} over {self.runner_up}"
                 + (f'; its name "{self.name}"' if self.name else ""))
 
@@ -187,6 +214,19 @@ def form_goals(learner, moved: tuple[tuple[str, ...], ...], into: tuple[str, ...
     orders them: MCS's internal simulation (``retrieval.best_plan``) meets both in either order
     (the first half from the recipient alone, the second in full), and its tie goes, as for
     learned target states, to the earliest formed, the order the phrases were heard."""
+    goals, ((units, into_b),) = form_sequence_goals(learner, [(tuple((p,) for p in moved), into)], cups, V_E,
+                                                    known, t)
+    return goals, [u[0] for u in units], into_b
+
+
+def form_sequence_goals(learner, sentences, cups: list[str], V_E: np.ndarray, known: float, t: float = 0.0):
+    """(goals, per sentence (unit Bindings (outer first, per unit), recipient Binding)) for several
+    put sentences heard in order (``sentences``: (units, recipient phrase) each, :func:`put_units`),
+    their goals numbered in the order heard. A relative clause's head ("the cup with the red cup
+    in it") is the cup the earlier sentences' goals put the inner cup in: the table the child's
+    goals make, as MCS's internal simulation makes it (a head whose words name another cup is
+    refused). A goal's unit and recipient are the structures the goals before it build (a learned
+    subassembly's unit holds the cups put in it before, its recipient the cups combined with it)."""
     from ..model.retrieval import Goal
     from ..words.child import word_weights
     from .describer import cup_names
@@ -194,20 +234,55 @@ def form_goals(learner, moved: tuple[tuple[str, ...], ...], into: tuple[str, ...
     weight = word_weights(learner)
     learner.add_objects(cups)
     names = cup_names(learner, list(cups), np.asarray(V_E, float), known, exclude=FRAME_WORDS)  # what it would say
-    moved_b = [bind_phrase(learner, p, cups, V_E, weight, names) for p in moved]
-    into_b = bind_phrase(learner, into, cups, V_E, weight, names)
-    bound = [*moved_b, into_b]
-    for i in range(len(bound)):
-        for j in range(i + 1, len(bound)):
-            if bound[i].cup == bound[j].cup:
-                what = "a cup cannot go in itself" if j == len(bound) - 1 else "a cup cannot be put in twice"
-                raise InstructionError(f"\"{' '.join(bound[i].phrase)}\" and \"{' '.join(bound[j].phrase)}\" bind "
-                                       f"the same cup for the child ({bound[i].cup}): {what}")
-    goals = []
-    for k, a in enumerate(moved_b):
-        others = tuple(b.cup for b in moved_b if b is not a)
-        goals.append(Goal(k, ((), (), (), ()), LINKS, (a.cup,), (into_b.cup, *others), 1.0, float(t)))
-    return goals, moved_b, into_b
+    parent: dict[str, str | None] = {c: None for c in cups}  # the table its goals make, in order
+
+    def tree(c: str) -> list[str]:
+        out, todo = [], [c]
+        while todo:
+            x = todo.pop(0)
+            out.append(x)
+            todo += [k for k, p in parent.items() if p == x]
+        return out
+
+    goals, out = [], []
+    for units, into in sentences:
+        unit_b = []
+        for unit in units:
+            inner = bind_phrase(learner, unit[-1], cups, V_E, weight, names)
+            chain = [inner]
+            for head in reversed(unit[:-1]):
+                holder = parent.get(chain[0].cup)
+                said = " ".join(head)
+                if holder is None:
+                    raise InstructionError(f"the child knows no cup with {chain[0].cup} in it (\"{said} with "
+                                           f"{' '.join(unit[-1])} in it\"): no earlier sentence puts it in one")
+                named = [c for c in cups if names.get(c) in head]
+                if named and holder not in named:
+                    raise InstructionError(f"\"{said}\" is {named[0]} for the child, but the cup its goals put "
+                                           f"{chain[0].cup} in is {holder}")
+                chain.insert(0, Binding(head, holder, {}, float("nan"), None, {}, names.get(holder), chain[0].cup))
+            unit_b.append(chain)
+        into_b = bind_phrase(learner, into, cups, V_E, weight, names)
+        bound = [u[0] for u in unit_b] + [into_b]
+        for i in range(len(bound)):
+            for j in range(i + 1, len(bound)):
+                if bound[i].cup == bound[j].cup:
+                    what = "a cup cannot go in itself" if j == len(bound) - 1 else "a cup cannot be put in twice"
+                    raise InstructionError(f"\"{' '.join(bound[i].phrase)}\" and \"{' '.join(bound[j].phrase)}\" "
+                                           f"bind the same cup for the child ({bound[i].cup}): {what}")
+        for chain in unit_b:
+            top = chain[0].cup
+            if parent.get(top) is not None:
+                raise InstructionError(f"{top} (\"{' '.join(chain[0].phrase)}\") is in {parent[top]} by then: "
+                                       f"name the cup it is in")
+            unit = tuple(tree(top))
+            others = [c for ch in unit_b if ch is not chain for c in tree(ch[0].cup)]
+            recipient = tuple(dict.fromkeys(tree(into_b.cup) + others))
+            goals.append(Goal(len(goals), ((), (), (), ()), LINKS, unit, recipient, 1.0, float(t)))
+        for chain in unit_b:
+            parent[chain[0].cup] = into_b.cup
+        out.append((unit_b, into_b))
+    return goals, out
 
 
 def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list[str], V_E: np.ndarray,
@@ -218,4 +293,5 @@ def form_goal(learner, moved: tuple[str, ...], into: tuple[str, ...], cups: list
     return goals[0], a, b
 
 
-__all__ = ["Binding", "bind_phrase", "check_put", "form_goal", "form_goals", "is_put", "put_parts", "put_phrases"]
+__all__ = ["Binding", "bind_phrase", "check_put", "form_goal", "form_goals", "form_sequence_goals", "is_put",
+           "put_parts", "put_phrases", "put_units"]

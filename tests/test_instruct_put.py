@@ -339,3 +339,44 @@ def test_put_a_cup_in_a_cup_then_that_unit_in_a_third_with_the_arm(rel_child_fil
     cups = res["final_state"]["cups"]  # the world says so
     assert [(cups[c]["parent"], cups[c]["relation"]) for c in ("cup0", "cup1", "cup2")] == \
         [("cup1", "inside"), ("cup2", "inside"), (None, None)]
+
+
+# -- the sequence acceptance (the same child, 10 new layouts): SERIATE_ACCEPTANCE=1
+SEQ_LAYOUTS = seeds_from_env("SERIATE_SEQ_LAYOUTS", range(1640, 1650))  # never used for anything else
+
+
+def seq_triples(n_layouts: int, n_cups: int = 5, seed: int = TRIPLE_SEED) -> list[tuple[int, int, int]]:
+    """(a, b, c), a < b < c: "put a in b", then "put the cup with a in it in c"; every triple of
+    five cups once, in a seeded order."""
+    triples = [(a, b, c) for c in range(n_cups) for b in range(c) for a in range(b)]
+    order = [triples[i] for i in np.random.default_rng(seed).permutation(len(triples))]
+    return (order * (n_layouts // len(triples) + 1))[:n_layouts]
+
+
+@pytest.mark.skipif(not os.environ.get("SERIATE_ACCEPTANCE"),
+                    reason="10 narrated demonstrations and 10 two-sentence instructions with the arm: "
+                           "set SERIATE_ACCEPTANCE=1")
+def test_acceptance_put_a_cup_in_a_cup_then_the_unit_in_a_third_after_ten_narrated_demonstrations(tmp_path):
+    from seriate.commands.instruct import instruct_puts
+
+    child = acceptance_child(tmp_path)
+    table = table_of(5)
+    built, bound = [], []
+    for seed, (a, b, c) in zip(SEQ_LAYOUTS, seq_triples(len(SEQ_LAYOUTS))):
+        ss = [f"put the {table[a].colour} cup in the {table[b].colour} cup",
+              f"put the cup with the {table[a].colour} cup in it in the {table[c].colour} cup"]
+        try:
+            rs = instruct_puts(instruction_config(seed=seed), WordLearner.load(child, WordsConfig()), ss, seed)
+        except InstructionError as exc:
+            print(seed, ss, "refused:", exc)
+            built.append(False)
+            bound.append(False)
+            continue
+        built.append(all(bool(r.built) for r in rs))
+        bound.append(all(bool(r.goal_named) for r in rs))
+        print(seed, ss, "goals", [g.describe() for r in rs for g in r.goals], "bound" if bound[-1] else "NOT bound",
+              "built" if built[-1] else "NOT built", rs[0].episode.actions_text(), "|",
+              rs[0].episode.structure_text(), rs[0].episode.error)
+    print(f"sequence acceptance, layouts {SEQ_LAYOUTS[0]}-{SEQ_LAYOUTS[-1]}: built {sum(built)} of {len(built)}, "
+          f"goals bound to the named cups {sum(bound)}")
+    assert np.mean(built) >= 0.8, f"built {sum(built)} of {len(built)} (goals bound to the named cups {sum(bound)})"

@@ -21,6 +21,10 @@ given to the child) inside the recipient it names? ``"put the red cup and the gr
 blue cup"`` (a conjunction, the caretaker's pot sentence): one target state per named cup, each
 inside the recipient's structure, ordered by MCS's internal simulation; judged as the
 demonstration's pot is, each named cup inside the recipient directly or inside a cup inside it.
+``--then "put the cup with the red cup in it in the blue cup"``: more put sentences heard in order
+on the same table; a relative clause's unit is the one the goals before it build
+(``speech.goal.form_sequence_goals``); every goal is acted on in one imitation, each sentence
+judged from the one final world.
 Bad input besides the look's: a put sentence of another form (a relative clause too: a new
 table has no unit of nested cups), "put", "in" or (a conjunction) "and" never heard, two
 phrases naming one cup (before any scene is built); a phrase the child cannot bind to one
@@ -37,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 HELP = ("the child hears a sentence in a new layout: attends the cup it names (\"look at ...\") or puts "
-        "one cup in another (\"put ... in ...\"); needs --child FILE")
+        "cups in another (\"put ... [and ...] in ...\", --then for more sentences); needs --child FILE")
 RESULT_FILE = "instruct.json"
 ONSET_AFTER_READY = 1.0  # [s] the sentence starts this long after the child sits still at its cups
 SECONDS = 7.0  # [s] of the static table the child watches (the sentence starts at 1 s)

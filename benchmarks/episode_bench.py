@@ -7,7 +7,9 @@ satisfaction. The table splits the wall time into physics (PyBullet steps), rend
 perception and retrieval) and IK + control (the rest: kinematic solvers, primitives, world
 states), and gives the process's CPU time (what the wall time would be on an idle core). The
 module imports (once per process) are left out: an untimed 2-cup episode runs first. Last
-line: one JSON object with ratio = wall time / simulated time, cpu_ratio, and target 0.2.
+line: one JSON object with ratio = wall time / simulated time, cpu_ratio, and target 0.2. The
+camera frames drawn and reused per phase (a frame whose scene is exactly the last drawn one
+reuses its images and measurement: ``CameraSource.scene_key``) are given too.
 
     OMP_NUM_THREADS=1 python benchmarks/episode_bench.py [--cups 5] [--seed 0] [--set camera.eyes=left] [--rerun]
 
@@ -72,6 +74,15 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         require_rerun()
         tape = Tape(import_time=time.perf_counter() - t0)
+    from seriate.vision import eyes
+
+    cameras = []  # the episode's camera sources, for their counts of frames drawn and reused
+    made = eyes.CameraSource.__init__
+
+    def counted(self, *a, **kw):
+        made(self, *a, **kw)
+        cameras.append(self)
+    eyes.CameraSource.__init__ = counted
     cpu0 = time.process_time()
     res = run_episode(cfg, args.model, args.seed, keep_log=args.rerun, tape=tape)
     cpu = time.process_time() - cpu0  # [s] this process's CPU time: the wall time on an idle core
@@ -111,6 +122,10 @@ def main(argv=None) -> int:
     ratio = t.total / sim if sim else float("inf")
     print(f"{'CPU time':<14}{cpu:>10.2f}{cpu / t.total if t.total else 0:>8.2f}{cpu / sim if sim else 0:>8.3f}"
           "   (wall exceeds CPU when the machine is shared)")
+    drawn, reused = [c.drawn for c in cameras], [c.reused for c in cameras]
+    if cameras:  # a frame whose scene is exactly the last drawn one reuses its images (CameraSource)
+        print("camera frames: " + "; ".join(f"{ph} {d} drawn, {r} reused" for ph, d, r in
+                                            zip(("demonstration", "imitation"), drawn, reused)))
     if rec:
         print(f"recording     {rec['recording_s']:>10.2f}{rec['recording_share']:>8.3f}   of the episode's "
               f"{rec['episode_wall_s']:.2f} s (gather {rec['capture_s']:.2f} s + write {rec['write_s']:.2f} s; "
@@ -124,7 +139,7 @@ def main(argv=None) -> int:
                       "demo_s": round(res.demo_time, 3), "demo_wall_s": round(demo_wall, 3),
                       "imitation_s": round(res.imitation_time, 3), "imitation_wall_s": round(imit_wall, 3),
                       "fps": cam.fps, "eyes": cam.eyes, "imitation_fps": cam.imitation_fps,
-                      "imitation_eyes": cam.imitation_eyes, "load": round(os.getloadavg()[0], 2),
+                      "imitation_eyes": cam.imitation_eyes, "frames_drawn": drawn, "frames_reused": reused, "load": round(os.getloadavg()[0], 2),
                       "ratio": round(ratio, 4), "target": 0.2}))
     return 0
 

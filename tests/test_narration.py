@@ -31,6 +31,7 @@ def test_table_pairs_the_conditions_by_seed():
     assert lines[1].split()[:3] == ["silent", "3", "0.750"]
     assert lines[3].split()[:3] == ["words", "3", "0.833"] and lines[3].split()[-1] == "2/3"
     assert "words - silent (paired): +0.083" in lines[5] and "better on 1, worse on 1 of 3" in lines[5]
+    assert "narrated - silent (the pauses, paired): +0.250" in lines[7] and "better on 2, worse on 0 of 3" in lines[7]
 
 
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys):

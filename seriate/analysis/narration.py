@@ -19,7 +19,8 @@ pauses), and reads back the demonstrated order from each demonstration's frames:
 Read-back: the longest common subsequence of the demonstrated (grasp, carry, nest) steps and the
 steps the learned structure reads back (``LearnedStructure.demonstrated_steps``), over the number
 demonstrated; ``exact`` when the two are equal. One CSV row per (seed, condition); the table gives
-the means with a 95 % bootstrap interval and the paired difference words - silent.
+the means with a 95 % bootstrap interval and the paired differences words - silent, words -
+narrated and narrated - silent.
 """
 
 from __future__ import annotations
@@ -164,6 +165,10 @@ def table(rows: list[dict]) -> list[str]:
         d2 = np.array([float(by["words"][s]["read_back"]) - float(by["narrated"][s]["read_back"]) for s in seeds])
         lo, hi = bootstrap(d2, rng)
         lines.append(f"words - narrated (same demonstrations, paired): {d2.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]")
+        d3 = np.array([float(by["narrated"][s]["read_back"]) - float(by["silent"][s]["read_back"]) for s in seeds])
+        lo, hi = bootstrap(d3, rng)
+        lines.append(f"narrated - silent (the pauses, paired): {d3.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]; "
+                     f"better on {int((d3 > 0).sum())}, worse on {int((d3 < 0).sum())} of {len(seeds)} seeds")
     return lines
 
 

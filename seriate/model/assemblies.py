@@ -20,7 +20,8 @@ when an event was detected there:
 - S_i = H(A/B, theta_s) V^SA-O_i (eq. 15), V_i(t) = F_mem(S_i + tau V_i(t - 1)) (eq. 14);
 - states: satisfied (S > 0), maximally satisfied (in each subnetwork, the newest satisfied one,
   see ``_maximally_satisfied``), active (V > theta_active), silent (otherwise);
-- precedence (5.4) is learnt by the maximally satisfied CAs from the other active ones: the
+- precedence (5.4) is learnt by the maximally satisfied CAs from every other CA with an activity
+  (V > 0; the rule is graded by V_j, so a long-decayed predecessor gives a weak link): the
   paper's r_ji encodes "the distance between the moments when the two CAs maximally satisfied
   the state of the world", and a state that recurs (the recursion of the nesting task makes a
   cup held over its recipient look like the grasp of the next step) then does not learn links
@@ -220,7 +221,15 @@ class CellAssemblies:
             dw = cfg.eta_CA * V[ai, None] * ((1.0 - dv) * (vf - w) - dv * w)  # eq. 13
             self.w[ai] = np.where(self.mask[ai], w + dw, 0.0)
         best = self._maximally_satisfied(sat)
-        precedence_update(self.W_P[:m, :m], V, best, active, cfg.eta)
+        # 5.4: "a satisfied CA can learn a set of precedence links from other activated CAs", by a
+        # rule graded in the predecessor's activity (dw = eta V_j (r_ji - w), r_ji = V_j / V_i): a
+        # CA that has decayed far since it was satisfied gives a weak link, "the strength of the
+        # connection will reflect the temporal lag". Every CA with an activity is presynaptic, not
+        # only those above theta_active (the states' threshold): cut off there, a lag longer than
+        # ~10 s between two steps on different subnetworks (the nest of one hand, the grasp of the
+        # other after the caretaker's pause for its sentences) left no link at all, and the next
+        # move's chain, unanchored, was read inside the one before (docs/speech.md, "Gaze off")
+        precedence_update(self.W_P[:m, :m], V, best, V > 0.0, cfg.eta)
         state = np.where(active, ACTIVE, SILENT).astype(np.int8)
         state[sat] = SATISFIED
         state[best] = MAX_SATISFIED

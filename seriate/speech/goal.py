@@ -34,7 +34,9 @@ A conjunction ("put the red cup and the green cup in the blue cup", the caretake
 sentence, :func:`seriate.speech.grammar.parse_put`) gives one target state per moved phrase,
 each cup inside the recipient's structure, which may hold the other named cups (as a learned
 pot's later target states do); MCS's internal simulation orders them, not this module. A
-relative clause names a unit of nested cups, which a new table does not have: refused.
+relative clause names a unit of nested cups, which a new table does not have: refused in a first
+sentence; in a later one (several sentences heard in order, :func:`form_sequence_goals`) its
+unit is the one the goals before it build.
 
 Nothing here names a cup from a word: a child that never bound "red" to red cups cannot find
 "the red cup" (its other words, "the", "cup", set no cup apart).
@@ -61,21 +63,9 @@ def is_put(words: tuple[str, ...]) -> bool:
 
 def put_parts(words: tuple[str, ...]) -> tuple[tuple[tuple[str, ...], ...], tuple[str, ...]]:
     """(the moved cups' phrases, the recipient's phrase) of "put <phrase> [and <phrase> ...] in
-    <phrase>" (:func:`seriate.speech.grammar.parse_put`); InstructionError for a sentence of
-    another form and for a relative clause ("the yellow cup with the red cup in it": on a new
-    table no cup holds another, so no unit fits it; not followed)."""
-    from .grammar import ParseError, parse_put
-
-    try:
-        parsed = parse_put(words)
-    except ParseError as exc:
-        raise InstructionError(str(exc)) from None
-    if parsed.relative:
-        unit = next(u for u in parsed.units if len(u) > 1)
-        raise InstructionError(f"\"{' '.join(words)}\": a relative clause (\"{' '.join(unit[0])} with "
-                               f"{' '.join(unit[1])} in it\") names a unit of cups, and on a new table no cup "
-                               f"holds another: not followed")
-    return tuple(u[0] for u in parsed.units), parsed.recipient
+    <phrase>" (:func:`put_units` of a first sentence: a relative clause is refused)."""
+    units, into = put_units(words, first=True)
+    return tuple(u[0] for u in units), into
 
 
 def put_phrases(words: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:

@@ -91,7 +91,41 @@ def test_a_known_word_leaves_the_other_object_to_the_new_word():
         A = child.A[0, child.words.index("wug")]
         return A[child.object_ids.index(objects[1].name)] / A.sum()
 
-    assert share(both_known) > share(both_naive) + 0.05  # 0.63 against 0.55 (eta 0.035)
+    assert share(both_known) > share(both_naive) + 0.05  # 0.79 against 0.56 (0.63 against 0.55 without the alignment)
+
+
+def test_a_word_heard_while_a_named_object_is_attended_binds_less_to_it():
+    """The alignment (words.alignment): "ball" names obj0, "wug" was heard 4 times with obj1 alone;
+    then "ball wug" is heard 6 times over obj0 alone (as "red" is heard in a relative clause while
+    the cup that hides it is attended). Eq. 11 alone gives "wug" more on obj0 than on its own obj1
+    (its error is far from 0); with each word's credit shared by what it already names, "ball"
+    takes obj0's and "wug" stays bound to obj1, its colour selectivity higher."""
+    objects = novel_objects(2, np.random.default_rng(8))
+    out = {}
+    for aligned in (False, True):
+        cfg = WordsConfig(alignment=aligned)
+        L = listen_and_watch(_stream(objects, [[0]] * 20), [Utterance(2.0 * k + 0.3, ("ball",)) for k in range(20)],
+                             words_cfg=cfg)
+        L = listen_and_watch(_stream(objects, [[1]] * 4), [Utterance(2.0 * k + 0.3, ("wug",)) for k in range(4)], L)
+        L = listen_and_watch(_stream(objects, [[0]] * 6), [Utterance(2.0 * k + 0.3, ("ball", "wug")) for k in range(6)], L)
+        w = L.words.index("wug")
+        A = dict(zip(L.object_ids, L.A[0, w]))
+        out[aligned] = (A[objects[1].name], A[objects[0].name], L.selectivity()[0, w, 0])
+    (own0, other0, c0), (own1, other1, c1) = out[False], out[True]
+    assert other0 > own0  # eq. 11 alone: 0.127 on obj0 against 0.114 on obj1
+    assert own1 == pytest.approx(own0) and other1 < 0.7 * other0  # aligned: 0.075 on obj0
+    assert c1 > 1.3 * c0  # colour selectivity 0.40 against 0.27
+
+
+def test_the_credit_is_an_equal_share_until_a_word_names_the_object():
+    from seriate.words.learner import credit
+
+    V = np.array([0.9, 0.5, 0.2])
+    np.testing.assert_allclose(credit(np.zeros((3, 4)), np.zeros(3), V, 0.05), 1.0)  # nothing learned: eq. 11
+    A = np.array([[0.4, 0.0, 0.0, 0.0], [0.1, 0.1, 0.1, 0.1], [0.0, 0.3, 0.0, 0.0]])  # word 0 names object 0
+    g = credit(A, A[:, 0], V, 0.05)
+    assert g[0] > 1.0 > g[1] > g[2] and float(V @ g) == pytest.approx(V.sum())  # shared, not added
+    np.testing.assert_allclose(credit(A, A[:, 0], V, 1e6), 1.0, atol=1e-5)  # a large prior: no competition
 
 
 def test_the_cohort_perception_is_the_models_attention_and_recognition():

@@ -31,8 +31,17 @@ class WordsConfig:
         0.0, lo=0.0, hi=600.0, unit="s",
         doc="time constant of the word units' memory; 0: the model's CA decay (model.assemblies.tau)",
     )
+    alignment: bool = param(
+        True, doc="the attended object's credit is shared among the active words by how well each already "
+                  "names it (Fazly et al. 2010's alignment; false: eq. 11 as written)",
+    )
+    alignment_prior: float = param(
+        0.05, lo=0.0, lo_open=True, hi=100.0,
+        doc="lambda: the association every word is given with every object unit when its referents are "
+            "compared (p(l|w) = (A_wl + lambda) / (sum_l A_wl + n lambda)); large: no competition",
+    )
     recall_threshold: float = param(
-        0.059, lo=0.0, hi=1.0,
+        0.064, lo=0.0, hi=1.0,
         doc="a heard word cues an object's attention (V^T, eq. 5) only where its response exceeds this (eq. 15's H)",
     )
 

@@ -15,6 +15,16 @@ Per tick, for the word forms W heard so far and the child's n object units:
   (A large) explains its referent, leaving little error for the other words of the utterance to
   bind to it, so they bind to what is not yet explained (mutual exclusivity emerges from it; a
   function word heard with everything ends up spread thinly over everything);
+- **the alignment** (``words.alignment``): far from its asymptote the error is never small, so
+  the error term alone hardly blocks. Each active word's increment (and its co-activity with
+  the attended object's feature units, below) is weighted by its share of the credit for the
+  object, ``g_w = p(l|w) sum V / sum_w' V_w' p(l|w')`` with ``p(l|w) = (A_wl + lambda) /
+  (sum_k A_wk + n lambda)`` (:func:`credit`; Fazly, Alishahi & Stevenson 2010's alignment): a
+  word that already names the object takes more of it, one that names another object less (an
+  object with a name is a poor referent for another word, Markman & Wachtel 1988); the shares
+  sum to what eq. 11 gives (sum V_w g_w = sum V_w), and with nothing learned every g_w = 1.
+  The credit is read when the focus moves to another object or a word begins or ends (between
+  those the active words' activities decay together), so a tick costs one more product;
 - **associations with the feature units** (eq. 10): the scalar feature unit F(sum_j V^E_j^2)
   cannot tell red from green of the same brightness, so each component of the colour, size and
   shape external units feeds a bank of tuned units (a population code of its value,
@@ -66,6 +76,19 @@ def value_units(V_E: np.ndarray) -> np.ndarray:
     return g.reshape(len(V_E), -1)
 
 
+def credit(A: np.ndarray, A_l: np.ndarray, V: np.ndarray, lam: float) -> np.ndarray:
+    """(..., W) each active word's share of the credit for the attended object l, relative to an
+    equal share (the alignment of Fazly, Alishahi & Stevenson 2010's cross-situational learner):
+    g_w = p(l|w) sum_w' V_w' / sum_w' V_w' p(l|w'), p(l|w) = (A_wl + lam) / (sum_k A_wk + n lam)
+    the word's referents so far (A: (..., W, n), A_l: (..., W) its column l). A word that already
+    names l takes more of it, one that names something else less: an object with a name is a poor
+    referent for another word (Markman & Wachtel 1988). Equal referents (nothing learned yet,
+    or lam large) give g = 1: eq. 11 as written. sum_w V_w g_w = sum_w V_w."""
+    p = (A_l + lam) / (A.sum(axis=-1) + A.shape[-1] * lam)
+    Vp = (V * p).sum(axis=-1, keepdims=True)
+    return np.where(Vp > 0, p * V.sum(axis=-1, keepdims=True) / np.where(Vp > 0, Vp, 1.0), 1.0)
+
+
 class WordLearner:
     """Word units and associations of S children over n object units (arrays grow as needed)."""
 
@@ -95,6 +118,10 @@ class WordLearner:
         # (between two ends of hearing; hear() invalidates it); _h_any: some word is heard
         self._h, self._h_from, self._h_until, self._h_any = np.zeros((S, 0)), np.inf, -np.inf, False
         self._V_zero = True  # every word unit exactly 0 (at rest): decaying it changes nothing
+        self._h_new = False  # h was recomputed (a word began or ended) since the last step read it
+        # the alignment (eq. 11's increment shared by credit): each child's credit per word, the
+        # object column it is for, and whether it is to be read again (a word began or ended)
+        self._credit, self._credit_col, self._credit_stale = np.ones((S, 0)), np.full(S, -1), np.ones(S, bool)
         self.add_objects(object_ids)
         self.add_words(words)
 
@@ -115,6 +142,8 @@ class WordLearner:
             self._V = np.concatenate([self._V, np.zeros((S, k))], axis=1)
             self.heard_until = np.concatenate([self.heard_until, np.full((S, k), -np.inf)], axis=1)
             self._h_until = -np.inf
+            self._credit = np.ones((S, len(self.words)))
+            self._credit_stale[:] = True
             self._resize_one()
         return [self.words.index(w) for w in words]
 
@@ -130,6 +159,7 @@ class WordLearner:
             self._C = np.concatenate([self._C, np.zeros((S, len(self.words), k))], axis=2)
             self._C0 = np.concatenate([self._C0, np.zeros((S, k))], axis=1)
             self._U = np.concatenate([self._U, np.full((S, k, _NF * 3), np.nan)], axis=1)
+            self._credit_stale[:] = True
             self._resize_one()
         return np.array([self.object_ids.index(o) for o in object_ids], int)
 
@@ -174,6 +204,7 @@ class WordLearner:
         self._run()
         self._V[:] = 0.0
         self._V_zero = True
+        self._credit_stale[:] = True
 
     def hear(self, word_index: np.ndarray, t: float) -> None:
         """Child s hears word ``word_index[s]`` from ``t`` [s] (-1: child s hears nothing)."""
@@ -195,6 +226,7 @@ class WordLearner:
             self._h_any = bool(on.any())
             self._h_from = float(hu[~on].max(initial=-np.inf))
             self._h_until = float(hu[on].min(initial=np.inf))
+            self._h_new = True
         return self._h_any
 
     @property
@@ -208,6 +240,7 @@ class WordLearner:
     def V(self, value: np.ndarray) -> None:
         self._run()
         self._V, self._V_zero = value, False
+        self._credit_stale[:] = True
 
     @property
     def A(self) -> np.ndarray:
@@ -220,6 +253,7 @@ class WordLearner:
     def A(self, value: np.ndarray) -> None:
         self._run()
         self._A = value
+        self._credit_stale[:] = True
 
     def step(self, t: float, dt: float, tau: float, V_SA_O: np.ndarray, V_OR: np.ndarray,
              V_E: np.ndarray, columns: np.ndarray | None = None, learn: bool = True) -> None:
@@ -236,6 +270,7 @@ class WordLearner:
         if self.S == 1:  # one child: what the tick needs of its arguments, queued (_run runs it)
             hearing = self._h_any if self._h_from <= t < self._h_until else self._hearing(t)
             h = self._h_row if hearing else None
+            new, self._h_new = self._h_new, False
             c = f = -1
             o, x = 0.0, None
             if learn and self.words:
@@ -252,7 +287,7 @@ class WordLearner:
                             self._units_ok.add((c, f))
                         self._last = (c, f)
             q = self._queue
-            q.append((dt, tau, h, c, o, x))
+            q.append((dt, tau, h, c, o, x, new))
             if len(q) >= 64:
                 self._run()
             return
@@ -265,6 +300,9 @@ class WordLearner:
         elif not self._V_zero:  # at rest (every V exactly 0) and nothing heard: V stays 0
             np.multiply(V, tau, out=V)
             np.tanh(V, out=V)
+        if self._h_new:  # a word began or ended: every child reads its words' credit again
+            self._h_new = False
+            self._credit_stale[:] = True
         if not learn or not self.words:
             return
         has = V_SA_O.max(axis=1) > 0
@@ -276,13 +314,21 @@ class WordLearner:
         V = V[s]  # (s, W)
         A_f = self._A[s, :, col]  # (s, W)
         err = V_OR[s, f] - np.einsum("sw,sw->s", V, A_f)  # what the active words do not yet explain
-        self._A[s, :, col] = A_f + self.cfg.eta * dt * V * err[:, None]
+        Vc = V
+        if self.cfg.alignment:  # each word's share of the credit for the attended object
+            read = self._credit_stale[s] | (self._credit_col[s] != col)
+            if read.any():
+                r = s[read]
+                self._credit[r] = credit(self._A[r], A_f[read], V[read], self.cfg.alignment_prior)
+                self._credit_stale[r], self._credit_col[r] = False, col[read]
+            Vc = V * self._credit[s]
+        self._A[s, :, col] = A_f + self.cfg.eta * dt * Vc * err[:, None]
         x = V_E[s, f].reshape(len(s), _NF * 3)  # the attended object's colour, size, shape units
         stale = ~np.all(self._U[s, col] == x, axis=1)  # its units changed: fold what it gathered
         if stale.any():
             self._fold(s[stale], col[stale])
             self._U[s[stale], col[stale]] = x[stale]
-        self._C[s, :, col] += V * dt  # co-activity this tick [s]
+        self._C[s, :, col] += Vc * dt  # co-activity this tick [s] (each word's share)
         self._C0[s, col] += dt
 
     def flush(self) -> None:
@@ -305,7 +351,11 @@ class WordLearner:
         V, cols, incr, rows, U = views[2], views[3], self._incr, self._sumV_rows, self._U[0]
         eta, dt_one, n_one = self.cfg.eta, self._dt_one, self._n_one
         multiply, add, tanh = np.multiply, np.add, np.tanh
-        for dt, tau, h, c, o, x in q:
+        align, lam, A0, g = self.cfg.alignment, self.cfg.alignment_prior, views[0][0], self._credit[0]
+        stale, gcol, Vc, den = bool(self._credit_stale[0]), int(self._credit_col[0]), incr.copy(), incr.copy()
+        nlam, divide = len(self.object_ids) * lam, np.divide
+        for dt, tau, h, c, o, x, new in q:
+            stale |= new
             if h is not None:  # V = F_mem(h + tau V), in place
                 multiply(V, tau, out=V)
                 add(V, h, out=V)
@@ -325,10 +375,29 @@ class WordLearner:
             n_one[c] += 1
             if self._V_zero:
                 continue
-            A = cols[c]  # A += eta dt (V^OR - V.A) V
-            multiply(V, eta * dt * (o - float(V.dot(A))), out=incr)
+            A = cols[c]  # A += eta dt (V^OR - V.A) V g (g: the words' credit, 1 without alignment)
+            e = eta * dt * (o - float(V.dot(A)))
+            if align:
+                if stale or c != gcol:  # a word began or ended, or the focus moved: read the credit
+                    A0.sum(axis=1, out=den)  # credit(), in place
+                    add(den, nlam, out=den)
+                    add(A, lam, out=g)
+                    divide(g, den, out=g)
+                    Vp = float(V.dot(g))
+                    if Vp > 0:
+                        multiply(g, float(V.sum()) / Vp, out=g)
+                    else:
+                        g.fill(1.0)
+                    stale, gcol = False, c
+                multiply(V, g, out=Vc)
+                multiply(Vc, e, out=incr)
+                add(A, incr, out=A)
+                add(rows[c], Vc, out=rows[c])  # each word's share of the co-activity, / dt
+                continue
+            multiply(V, e, out=incr)
             add(A, incr, out=A)
             add(rows[c], V, out=rows[c])  # co-activity this tick, / dt
+        self._credit_stale[0], self._credit_col[0] = stale, gcol
 
     def _flush_one(self, cols) -> None:
         """One child: add the co-activity and attended time summed in _run to C and C0."""

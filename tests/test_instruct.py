@@ -144,7 +144,10 @@ def test_missing_child_file_is_one_line_exit_2(tmp_path, capsys):
 
 # -- issue 16's acceptance (10 narrated 5-cup demonstrations, 50 new layouts, ~6 min): SERIATE_ACCEPTANCE=1
 TRAIN_SEEDS = range(100, 110)  # the demonstrations (strategies in turn: seriation, pairing, pot, subassembly)
-TEST_SEEDS = range(1000, 1050)  # layouts never tuned on
+# the look test's layouts, never tuned on (tuning: demonstrations 900-909, layouts 900-909). Used so
+# far: 1000-1049 (sessions 4-5: 0.49, 0.75, 0.75, 0.89); SERIATE_LOOK_LAYOUTS="A-B" sets them and
+# SERIATE_LOOK_TRAIN the child's demonstrations (a fresh child: 1400-1409 with layouts 1450-1499)
+LOOK_LAYOUTS = range(1300, 1350)
 
 
 @pytest.mark.skipif(not os.environ.get("SERIATE_ACCEPTANCE"),
@@ -156,11 +159,12 @@ def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations(tmp_
     from seriate.speech.instruction import attend, static_frames
     from seriate.commands.instruct import SECONDS
 
-    words = train_child(TRAIN_SEEDS, 5, "ground_truth")  # the strategies in turn, the child carried across
+    train, layouts = seeds_from_env("SERIATE_LOOK_TRAIN", TRAIN_SEEDS), seeds_from_env("SERIATE_LOOK_LAYOUTS", LOOK_LAYOUTS)
+    words = train_child(train, 5, "ground_truth")  # the strategies in turn, the child carried across
     words.save(tmp_path / "child.json")  # as seriate demo --child saves it and seriate instruct loads it
     words = WordLearner.load(tmp_path / "child.json", WordsConfig())  # (word units at rest)
-    hits = []
-    for seed in TEST_SEEDS:
+    hits, per = [], {}
+    for seed in layouts:
         cfg = instruction_config(seed=seed)
         frames, table = static_frames(cfg, seed, SECONDS)
         for c in table:
@@ -168,6 +172,9 @@ def test_acceptance_look_at_the_named_cup_after_ten_narrated_demonstrations(tmp_
                 sentence = ("look", "at", "the", size_word(c, table), c.colour, "cup")
                 att = attend(frames, copy.deepcopy(words), sentence, cfg.model, WordsConfig(), cfg.speech.known)
                 hits.append(att.choice == c.name)
+                per.setdefault(" ".join(sentence), []).append(hits[-1])
+    print(f"train {train[0]}-{train[-1]}, layouts {layouts[0]}-{layouts[-1]}:",
+          {k: f"{sum(v)}/{len(v)}" for k, v in per.items()}, f"all {sum(hits)}/{len(hits)}")
     assert np.mean(hits) >= 0.9, f"{np.mean(hits):.2f} of {len(hits)}"
 
 

@@ -58,10 +58,13 @@ class CameraSource(FrameSource):
         shapes are drawn at, ``getLinkStates`` without forward kinematics: the kept ones the
         renderer reads). Two frames with equal keys (exact float equality) show the same images:
         the shapes' colours and local frames, the lights and the eyes' projection do not change
-        during a run, and the eyes' poses are links of the key. A tolerance would not do: poses
-        within 1e-7 m/rad of the last frame's already changed the images in 7 of 26 frames of the
-        5-cup demonstration (benchmarks/README.md, episode_bench). ~50 us for the two humanoids
-        and 5 cups, against ~3 ms an image."""
+        during a run (code that changed a visual shape's colour, p.changeVisualShape, would need
+        a new source or ``reuse=False``), and the eyes' poses are links of the key. The links' centre-of-mass frames
+        are what PyBullet keeps (their URDF frames are computed from them, and were equal in 159
+        more frames of the 5-cup demonstration). A tolerance would not do: poses within 1e-7 m or
+        rad of the last frame's already changed the images in 7 of 26 frames of the 5-cup episode
+        (benchmarks/README.md, episode_bench). ~50 us for the two humanoids and 5 cups, against
+        ~3 ms an image."""
         c = self.client
         key = []
         for i in range(p.getNumBodies(physicsClientId=c)):

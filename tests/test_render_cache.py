@@ -135,3 +135,27 @@ def test_demonstration_with_pauses_watched_alike_with_and_without_reuse():
     assert len(pairs) > 300
     assert cached.reused > 100 and cached.drawn + cached.reused == len(pairs) == fresh.drawn
     assert all(same_frame(a, b) for a, b in pairs)
+
+
+def test_recording_keeps_the_parts_poses_of_a_reused_frame_and_reads_a_moved_one(scene):
+    from seriate.recording import Tape
+    from seriate.recording.capture import SceneCapture
+
+    cached, _ = sources(scene)
+    capture = SceneCapture(scene, Tape(), "watching")
+
+    def sample(t):
+        f = cached.capture(t)
+        capture.sample(t, cached, -1, None, None, f.positions, f.object_ids)
+        return capture.phase.samples[-1]
+
+    a = sample(0.0)
+    b = sample(0.1)  # nothing moved: the camera reused its images, the recording its poses
+    assert cached.last_reused and b.poses is a.poses and b.palms is a.palms
+    assert np.array_equal(b.poses, capture.poses())
+    cup = scene.cups[1].body_id
+    pos, orn = p.getBasePositionAndOrientation(cup, physicsClientId=scene.client)
+    p.resetBasePositionAndOrientation(cup, (pos[0], pos[1] + 0.02, pos[2]), orn, physicsClientId=scene.client)
+    c = sample(0.2)
+    assert not cached.last_reused and c.poses is not a.poses
+    assert np.array_equal(c.poses, capture.poses()) and not np.array_equal(c.poses, a.poses)

@@ -76,6 +76,7 @@ class SceneCapture:
         for cup in scene.cups:  # maximal-coordinates bodies: PyBullet reports no offset for them
             self._base_offset[cup.body_id] = p.invertTransform(cup.inertial_pos, cup.inertial_orn)
         self.palms = [(scene.robots[robot].body_id, scene.palm_link(robot, side)) for robot, side in PALMS]
+        self._still: tuple | None = None  # (the source's images, poses, palms) of the last sample
         self.phase = tape.begin(phase, parts, scene.table_top_z)
 
     def poses(self) -> np.ndarray:
@@ -104,12 +105,19 @@ class SceneCapture:
         ph = self.phase
         if not ph.object_ids:
             ph.object_ids = tuple(object_ids)
-        palms = np.array([p.getLinkState(b, lk, physicsClientId=c)[4]
-                          for b, lk in self.palms], float)
+        shots = getattr(source, "last_images", None) or []
+        if shots and getattr(source, "last_reused", False) and self._still is not None and self._still[0] is shots:
+            # the camera reused the images of the last sample: every link and base is exactly
+            # where it was then (CameraSource.scene_key), and so are the parts and palms
+            poses, palms = self._still[1], self._still[2]
+        else:
+            poses = self.poses()
+            palms = np.array([p.getLinkState(b, lk, physicsClientId=c)[4] for b, lk in self.palms], float)
+            poses.flags.writeable = palms.flags.writeable = False  # samples may share them
+        self._still = (shots, poses, palms) if shots else None
         held = tuple(f"{robot}.{side}" for robot, side in self.scene.grasps)
         gaze = getattr(self.log, "gaze_target", None)
         gaze = np.asarray(gaze, float) if gaze is not None else np.full(3, np.nan)
-        shots = getattr(source, "last_images", None) or []
         eye = shots[0].eye if shots else np.full(3, np.nan)
         forward = shots[0].forward if shots else np.full(3, np.nan)
         images = labels = ()
@@ -124,7 +132,7 @@ class SceneCapture:
                 labels = tuple(source.lut(s.seg).reshape(s.seg.shape).astype(np.int16) for s in shots)
         n = len(ph.object_ids)
         ph.samples.append(Sample(
-            float(t), self.poses(), palms, held, gaze, np.asarray(eye, float), np.asarray(forward, float),
+            float(t), poses, palms, held, gaze, np.asarray(eye, float), np.asarray(forward, float),
             int(focus), np.asarray(V_SA if V_SA is not None else np.zeros(n), float).copy(),
             np.asarray(V_I if V_I is not None else np.zeros(n), float).copy(),
             np.asarray(positions, float).copy(), images, labels))

@@ -27,6 +27,7 @@ class CameraSource(FrameSource):
         super().__init__(watch, cfg, time_step)
         self.reuse = reuse
         self.drawn = self.reused = 0
+        self.last_reused = False  # the last render handed out last_images again
         self._drawn_key: tuple | None = None  # scene_key() of last_images
         self._measured: tuple | None = None  # (images, Measurement) of the last extraction
         self.cameras = [
@@ -85,10 +86,12 @@ class CameraSource(FrameSource):
             images = [c.render(previous=im) for c, im in zip(self.cameras, self.last_images)]
             if all(a is b for a, b in zip(images, self.last_images)):
                 self.reused += 1
+                self.last_reused = True
                 return self.last_images
         else:
             images = [c.render() for c in self.cameras]
         self.drawn += 1
+        self.last_reused = False
         self.last_images, self._drawn_key = images, key
         return images
 

@@ -264,7 +264,8 @@ def demonstrate(cfg, seed: int, timings: Timings, record_stream: str | None = No
             from .words.perception import word_units_of
 
             t0 = time.perf_counter()
-            lexicon = listen_and_watch(kept, narrator.utterances() if narrator is not None else [], words, cfg.model)
+            lexicon = listen_and_watch(kept, narrator.utterances() if narrator is not None else [], words, cfg.model,
+                                       cfg.words)
             timings.model += time.perf_counter() - t0
             whole = next((f for f in kept if all(v for v, k in zip(f.visible, f.kinds) if k == "cup")), kept[0])
             is_cup = np.array([k == "cup" for k in whole.kinds])

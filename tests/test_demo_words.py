@@ -80,6 +80,23 @@ def test_without_a_word_heard_the_demonstration_is_watched_as_before(tmp_path):
     assert empty.lexicon.words == plain.lexicon.words and np.array_equal(empty.lexicon.A, plain.lexicon.A)
 
 
+def test_the_configurations_words_section_reaches_the_childs_learner(tmp_path):
+    """`seriate demo --config` with a [words] section: the new child's learner learns with those
+    parameters (it was built with the defaults, whatever the configuration said), and so does a
+    child loaded with --child."""
+    from seriate.commands.demo import _load_child
+
+    cfg = load_config(None, {"world.n_cups": 3, "demo.strategy": "seriation", "camera.source": "ground_truth",
+                             "world.seed": SEED, "words.eta": 0.07})
+    w = demonstrate(cfg, SEED, Timings(), listen=True)
+    assert w.lexicon.cfg == cfg.words and w.lexicon.cfg.eta == 0.07
+    default = demonstrate(_cfg(), SEED, Timings(), listen=True).lexicon  # the same frames, eta 0.035
+    assert default.cfg.eta == WordsConfig().eta != 0.07 and default.words == w.lexicon.words
+    assert not np.allclose(default.A, w.lexicon.A)
+    w.lexicon.save(tmp_path / "child.json")
+    assert _load_child(str(tmp_path / "child.json"), cfg.words).cfg.eta == 0.07
+
+
 def test_no_speech_with_a_child_that_knows_words_is_watched_as_before(tmp_path):
     """--no-speech with a child that knows words: nothing is heard, the structure is the plain
     observer's over the same frames, bit for bit."""

@@ -110,7 +110,7 @@ def run(args) -> int:
     folder = _run_folder(args.out)
     timings = Timings()
     wall0 = time.perf_counter()
-    words = _load_child(args.child)
+    words = _load_child(args.child, cfg.words)
     watched = demonstrate(cfg, cfg.world.seed, timings, watch=imitation, keep_log=True, gui=gui, tape=tape,
                           listen=imitation, words=words)
     if args.child and watched.lexicon is not None:
@@ -145,8 +145,9 @@ def run(args) -> int:
     return 0 if o.matches else 1
 
 
-def _load_child(path):
-    """The child's word learner from ``--child FILE`` (None: a new child, or no --child)."""
+def _load_child(path, words_cfg):
+    """The child's word learner from ``--child FILE`` (None: a new child, or no --child), with
+    the configuration's ``[words]`` parameters."""
     if not path:
         return None
     if not Path(path).exists():
@@ -155,10 +156,9 @@ def _load_child(path):
 
             raise SeriateError(f"--child {path}: its folder {str(Path(path).parent)!r} does not exist")
         return None
-    from ..words.config import WordsConfig
     from ..words.learner import WordLearner
 
-    return WordLearner.load(path, WordsConfig())
+    return WordLearner.load(path, words_cfg)
 
 
 def _tape(args, imitation: bool):

@@ -4,7 +4,11 @@ The model (attention, recognition, cell assemblies, precedence learning: ``Obser
 watches a scripted 5-cup demonstration (the FeatureFrames are made before timing) while holding
 K cell assemblies, K = 10 ... 1000: the assemblies the demonstration makes plus copies of them
 (same members, thresholds and places, so that they are satisfied, learn and decay like real
-ones). Each K is timed over the same frames, best of ``--repeats`` runs, pinned to one core;
+ones), made while watching its first 2 s. Each K is timed over the frames that follow, one
+model tick each (the stream goes on in time: the model's layers run on their own clock of 1/30 s
+since 0488cbe, so a jump in the frames' time is caught up tick by tick, and a timed run that
+restarted the frames at t = 100 s paid ~2900 ticks of silence in its first frame, ~1.5 ms per tick
+once spread over 180 frames: session 6). Best of ``--repeats`` runs, pinned to one core;
 the figure is the process's CPU time per tick (``time.process_time``: the machine is shared, so
 wall time, printed beside it, also counts waiting for the core).
 
@@ -27,6 +31,7 @@ from seriate.model import ModelConfig, Observer
 from seriate.model.scripted import ScriptedDemonstration
 
 SIZES = (10, 30, 100, 300, 500, 1000)
+WARM = 60  # frames watched before timing (the real CAs), 2 s at 30 frames/s
 TARGET_MS = 1.0  # [ms] per tick at 500 CAs
 
 
@@ -51,9 +56,8 @@ def time_ticks(k: int, frames, repeats: int, seed: int) -> tuple[float, float, i
     best, best_wall = np.inf, np.inf
     for _ in range(repeats):
         obs = Observer(ModelConfig(), frames[0].object_ids, frames[0].kinds, record=False)
-        populate(obs, frames[:60], k, np.random.default_rng(seed))
-        obs.t_prev = -np.inf
-        run = [type(f)(**{**f.__dict__, "t": 100.0 + i / 30}) for i, f in enumerate(frames)]
+        populate(obs, frames[:WARM], k, np.random.default_rng(seed))
+        run = frames[WARM:]  # the stream goes on: one model tick per frame, no time to catch up
         t0, w0 = time.process_time(), time.perf_counter()
         for f in run:
             obs.step(f)
@@ -71,7 +75,7 @@ def main() -> int:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     demo = ScriptedDemonstration(5, seed=args.seed)
-    frames = list(demo)[: int(args.seconds * demo.fps)]
+    frames = list(demo)[: WARM + int(args.seconds * demo.fps)]
     rows = []
     print(f"{'CAs':>6} {'CAs at end':>10} {'cpu ms/tick':>12} {'wall ms/tick':>13} {'cpu us/tick/CA':>15}")
     for k in SIZES:
@@ -81,7 +85,7 @@ def main() -> int:
     at500 = next(r["ms_per_tick"] for r in rows if r["cas"] == 500)
     slope = np.polyfit([r["cas"] for r in rows], [r["ms_per_tick"] for r in rows], 1)[0] * 1e3
     print(f"growth: ~{slope:.2f} us per tick per additional CA (linear fit)")
-    print(json.dumps({"bench": "model", "ticks_per_size": len(frames), "rows": rows,
+    print(json.dumps({"bench": "model", "ticks_per_size": len(frames) - WARM, "rows": rows,
                       "us_per_ca": round(float(slope), 3), "ms_per_tick_at_500": at500,
                       "ratio": round(at500 / TARGET_MS, 3), "target": f"<= {TARGET_MS} ms per tick at 500 CAs (ratio <= 1)"}))
     return 0

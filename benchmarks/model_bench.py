@@ -76,6 +76,11 @@ def main() -> int:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     demo = ScriptedDemonstration(5, seed=args.seed)
     frames = list(demo)[: WARM + int(args.seconds * demo.fps)]
+    tick = ModelConfig().assemblies.tick  # [s] the model's clock
+    ticks = (frames[-1].t - frames[WARM - 1].t) / tick
+    if abs(ticks - (len(frames) - WARM)) > 1e-6:  # else the timed figure is not per model tick
+        raise SystemExit(f"model_bench: the timed frames cover {ticks:.1f} model ticks of {tick:.4f} s, "
+                         f"not one per frame ({len(frames) - WARM} frames)")
     rows = []
     print(f"{'CAs':>6} {'CAs at end':>10} {'cpu ms/tick':>12} {'wall ms/tick':>13} {'cpu us/tick/CA':>15}")
     for k in SIZES:

@@ -8,7 +8,7 @@ and 18 tests, 30 ticks/s), run as one child (``seriate.words.child``'s path): pe
 - **perception**: the model's attention and object recognition on it (``ChildPerception``:
   ``seriate.model``'s ``Attention`` and ``ObjectRecognition``), there for the cup task anyway;
 - **learner**: the word learner's own work (``WordLearner.hear`` and ``step``; one child's step
-  queues what its tick needs and runs the queued ticks in order every 64 ticks or when its state
+  queues what its tick needs and runs the queued ticks in order every 512 ticks or when its state
   is read: those runs are inside the timed steps, and the last one is timed as ``flush``).
 
 ``ratio`` = learner / frames (target 0.10), both as CPU time of this process (the machine is

@@ -265,6 +265,7 @@ def test_folding_the_feature_sums_lazily_is_exact():
             L.step(t, 1 / 30, 0.99, focus, np.full((1, 4), 0.9), V_E)
         eager.fold()
         t += 1 / 30
+    lazy.flush()  # its queued ticks run (without folding)
     unfolded = [L._C.sum() + L._sumV_one.sum() for L in (eager, lazy)]  # C and one child's per-object sums
     assert unfolded[0] == 0.0 and unfolded[1] > 0.0
     for name in ("m", "B", "m0", "B0"):

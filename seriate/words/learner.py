@@ -109,7 +109,7 @@ class WordLearner:
         self._C0 = np.zeros((S, 0))  # [s] object
         self._U = np.zeros((S, 0, _NF * 3))  # the external units they were accumulated with
         self._views = None  # one child's per-column views of A (_run)
-        self._units_seen, self._units_ok = b"", set()  # one child's last V_E bytes; (column, slot)s equal to _U
+        self._units_q: dict = {}  # one child's column -> the bytes of the external units last queued for it
         # one child's co-activity not yet in C: per object, sum V over its ticks, their dt and number
         self._sumV_one, self._dt_one, self._n_one = np.zeros((0, 0)), [], []
         self._V = np.zeros((S, 0))  # word units (V)
@@ -189,7 +189,7 @@ class WordLearner:
         self._sumV_rows = list(self._sumV_one)  # its rows as views
         self._dt_one, self._n_one = [0.0] * n, [0] * n
         self._incr = np.zeros(W)  # one child's association increment (preallocated)
-        self._last = None  # one child's last (column, focus) whose units were checked
+        self._units_q = {}  # (a column's units are queued again at its next focus: _run compares them)
 
     # --- hearing and learning ---------------------------------------------------------------
     def start_episode(self) -> None:
@@ -265,7 +265,7 @@ class WordLearner:
         One child (S = 1) queues what the tick needs of its arguments (h, the focus, its V^OR, its
         external units if they changed) and :meth:`_run` runs the queued ticks in order, the same
         operations on the same values as tick by tick (bit-identical), in a loop of their own,
-        when 64 are queued or anything reads the learner's state (V, A, m, B, ...; :meth:`flush`).
+        when 512 are queued or anything reads the learner's state (V, A, m, B, ...; :meth:`flush`).
         """
         if self.S == 1:  # one child: what the tick needs of its arguments, queued (_run runs it)
             hearing = self._h_any if self._h_from <= t < self._h_until else self._hearing(t)
@@ -278,17 +278,14 @@ class WordLearner:
                 if V_SA_O.item(f) > 0:
                     c = f if columns is None else int(columns[f])
                     o = V_OR.item(f)
-                    units = V_E.tobytes()  # all the perceived objects' external units (C order)
-                    if units != self._units_seen:  # the objects' units changed since the last tick
-                        self._units_seen, self._units_ok, self._last = units, set(), None
-                    if (c, f) != self._last:
-                        if (c, f) not in self._units_ok:  # compare with the units gathered so far
-                            x = V_E[0, f].reshape(-1).copy()
-                            self._units_ok.add((c, f))
-                        self._last = (c, f)
+                    xv = V_E[0, f]
+                    units = xv.tobytes()  # the attended object's external units (C order, 72 bytes)
+                    if units != self._units_q.get(c):  # not those last queued for its column: queued,
+                        x = xv.reshape(-1).copy()  # _run compares them with the units gathered (_U)
+                        self._units_q[c] = units
             q = self._queue
             q.append((dt, tau, h, c, o, x, new))
-            if len(q) >= 64:
+            if len(q) >= 512:
                 self._run()
             return
         V = self._V  # eq. 14's form, in place: V = F_mem(h + tau V), h = 1 while heard
@@ -350,20 +347,25 @@ class WordLearner:
             views = self._views = (self._A, self._V, self._V[0], [self._A[0, :, l] for l in range(len(self.object_ids))])
         V, cols, incr, rows, U = views[2], views[3], self._incr, self._sumV_rows, self._U[0]
         eta, dt_one, n_one = self.cfg.eta, self._dt_one, self._n_one
-        multiply, add, tanh = np.multiply, np.add, np.tanh
-        align, lam, A0, g = self.cfg.alignment, self.cfg.alignment_prior, views[0][0], self._credit[0]
+        # the ufuncs with their output as a positional argument and each scalar operand as a 0-d
+        # array (a Python float costs a conversion per call, ~0.2-0.5 us): the same IEEE operations
+        multiply, add, tanh, divide, add_reduce = np.multiply, np.add, np.tanh, np.divide, np.add.reduce
+        align, A0, g = self.cfg.alignment, views[0][0], self._credit[0]
         stale, gcol, Vc, den = bool(self._credit_stale[0]), int(self._credit_col[0]), incr.copy(), incr.copy()
-        nlam, divide = len(self.object_ids) * lam, np.divide
+        lam, nlam = np.array(self.cfg.alignment_prior), np.array(len(self.object_ids) * self.cfg.alignment_prior)
+        tau0, e0, k0, tau_last = np.zeros(()), np.zeros(()), np.zeros(()), None
         for dt, tau, h, c, o, x, new in q:
             stale |= new
+            if tau != tau_last:
+                tau0[()] = tau_last = tau
             if h is not None:  # V = F_mem(h + tau V), in place
-                multiply(V, tau, out=V)
-                add(V, h, out=V)
-                tanh(V, out=V)
+                multiply(V, tau0, V)
+                add(V, h, V)
+                tanh(V, V)
                 self._V_zero = False
             elif not self._V_zero:
-                multiply(V, tau, out=V)
-                tanh(V, out=V)
+                multiply(V, tau0, V)
+                tanh(V, V)
             if c < 0:
                 continue
             if x is not None and not (U[c] == x).all():  # its units changed: fold what it gathered
@@ -376,27 +378,28 @@ class WordLearner:
             if self._V_zero:
                 continue
             A = cols[c]  # A += eta dt (V^OR - V.A) V g (g: the words' credit, 1 without alignment)
-            e = eta * dt * (o - float(V.dot(A)))
+            e0[()] = eta * dt * (o - float(V.dot(A)))
             if align:
                 if stale or c != gcol:  # a word began or ended, or the focus moved: read the credit
-                    A0.sum(axis=1, out=den)  # credit(), in place
-                    add(den, nlam, out=den)
-                    add(A, lam, out=g)
-                    divide(g, den, out=g)
+                    add_reduce(A0, 1, None, den)  # credit(), in place: sum_k A_wk
+                    add(den, nlam, den)
+                    add(A, lam, g)
+                    divide(g, den, g)
                     Vp = float(V.dot(g))
                     if Vp > 0:
-                        multiply(g, float(V.sum()) / Vp, out=g)
+                        k0[()] = float(add_reduce(V)) / Vp
+                        multiply(g, k0, g)
                     else:
                         g.fill(1.0)
                     stale, gcol = False, c
-                multiply(V, g, out=Vc)
-                multiply(Vc, e, out=incr)
-                add(A, incr, out=A)
-                add(rows[c], Vc, out=rows[c])  # each word's share of the co-activity, / dt
+                multiply(V, g, Vc)
+                multiply(Vc, e0, incr)
+                add(A, incr, A)
+                add(rows[c], Vc, rows[c])  # each word's share of the co-activity, / dt
                 continue
-            multiply(V, e, out=incr)
-            add(A, incr, out=A)
-            add(rows[c], V, out=rows[c])  # co-activity this tick, / dt
+            multiply(V, e0, incr)
+            add(A, incr, A)
+            add(rows[c], V, rows[c])  # co-activity this tick, / dt
         self._credit_stale[0], self._credit_col[0] = stale, gcol
 
     def _flush_one(self, cols) -> None:

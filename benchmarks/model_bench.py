@@ -76,7 +76,7 @@ def main() -> int:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     demo = ScriptedDemonstration(5, seed=args.seed)
     frames = list(demo)[: WARM + int(args.seconds * demo.fps)]
-    tick = ModelConfig().assemblies.tick  # [s] the model's clock
+    tick = getattr(ModelConfig().assemblies, "tick", 1 / demo.fps)  # [s] the model's clock (before 0488cbe: a frame)
     ticks = (frames[-1].t - frames[WARM - 1].t) / tick
     if abs(ticks - (len(frames) - WARM)) > 1e-6:  # else the timed figure is not per model tick
         raise SystemExit(f"model_bench: the timed frames cover {ticks:.1f} model ticks of {tick:.4f} s, "

@@ -7,8 +7,8 @@ K cell assemblies, K = 10 ... 1000: the assemblies the demonstration makes plus 
 ones), made while watching its first 2 s. Each K is timed over the frames that follow, one
 model tick each (the stream goes on in time: the model's layers run on their own clock of 1/30 s
 since 0488cbe, so a jump in the frames' time is caught up tick by tick, and a timed run that
-restarted the frames at t = 100 s paid ~2900 ticks of silence in its first frame, ~1.5 ms per tick
-once spread over 180 frames: session 6). Best of ``--repeats`` runs, pinned to one core;
+restarted the frames at t = 100 s paid 2941 ticks of silence in its first frame, 1.0-1.4 ms per
+tick once spread over 180 frames: session 6). Best of ``--repeats`` runs, pinned to one core;
 the figure is the process's CPU time per tick (``time.process_time``: the machine is shared, so
 wall time, printed beside it, also counts waiting for the core).
 

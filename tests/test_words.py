@@ -326,6 +326,32 @@ def test_one_childs_queued_ticks_are_its_ticks_run_one_by_one():
         np.testing.assert_array_equal(getattr(end, name), getattr(every, name))
     assert every.A.max() > 0.0
 
+def test_a_queued_child_sees_the_attended_objects_units_change():
+    """One child's step queues the attended object's external units only when they differ from
+    those last queued for its column: an object unit whose colour changes while it is attended,
+    mid-batch, and again after the focus was away, is folded with the units of each tick
+    (B0 = sum dt a(units), exactly as tick by tick up to rounding)."""
+    from seriate.words.learner import value_units
+
+    cfg = WordsConfig()
+    L = WordLearner(cfg, ("o0", "o1"), 1, ("a",))
+    units = {c: np.array([c, (0.5, 0.5, 0.5), (0.3, 0.6, 0.9)]) for c in (RED, BLUE)}
+    other = np.array([OTHERS[0], (0.2, 0.2, 0.2), (0.9, 0.1, 0.5)])
+    dt, expected = 1 / 30, np.zeros(45)
+    for k in range(700):
+        colour = (RED, BLUE, RED)[min(k // 250, 2)]  # changes at 250 (mid-batch) and 500
+        focus = np.zeros((1, 2))
+        focus[0, 1 if 480 <= k < 520 else 0] = 1.0  # away and back across the second change
+        V_E = np.stack([units[colour], other])[None]
+        if k % 60 == 0:
+            L.hear(np.array([0]), k * dt)
+        L.step(k * dt, dt, 0.99, focus, np.full((1, 2), 0.9), V_E)
+        expected += dt * value_units(V_E[0, [int(focus.argmax())]])[0]
+    assert L._queue  # ticks still queued: reading B0 runs them and folds
+    np.testing.assert_allclose(L.B0[0], expected, rtol=1e-12, atol=1e-15)
+    assert np.isclose(L.m0[0], 700 * dt)
+
+
 def test_a_weakly_bound_word_gives_no_top_down_cue():
     """V^T = H(R, theta) (eq. 15's threshold, words.recall_threshold): below theta, no cue."""
     theta = WordsConfig().recall_threshold

@@ -354,6 +354,7 @@ class WordLearner:
         stale, gcol, Vc, den = bool(self._credit_stale[0]), int(self._credit_col[0]), incr.copy(), incr.copy()
         lam, nlam = np.array(self.cfg.alignment_prior), np.array(len(self.object_ids) * self.cfg.alignment_prior)
         tau0, e0, k0, tau_last = np.zeros(()), np.zeros(()), np.zeros(()), None
+        rest = self._V_zero  # (kept here, written back after the loop)
         for dt, tau, h, c, o, x, new in q:
             stale |= new
             if tau != tau_last:
@@ -362,8 +363,8 @@ class WordLearner:
                 multiply(V, tau0, V)
                 add(V, h, V)
                 tanh(V, V)
-                self._V_zero = False
-            elif not self._V_zero:
+                rest = False
+            elif not rest:
                 multiply(V, tau0, V)
                 tanh(V, V)
             if c < 0:
@@ -375,7 +376,7 @@ class WordLearner:
                 self._flush_one((c,))
                 dt_one[c] = dt
             n_one[c] += 1
-            if self._V_zero:
+            if rest:
                 continue
             A = cols[c]  # A += eta dt (V^OR - V.A) V g (g: the words' credit, 1 without alignment)
             e0[()] = eta * dt * (o - float(V.dot(A)))
@@ -400,7 +401,7 @@ class WordLearner:
             multiply(V, e0, incr)
             add(A, incr, A)
             add(rows[c], V, rows[c])  # co-activity this tick, / dt
-        self._credit_stale[0], self._credit_col[0] = stale, gcol
+        self._credit_stale[0], self._credit_col[0], self._V_zero = stale, gcol, rest
 
     def _flush_one(self, cols) -> None:
         """One child: add the co-activity and attended time summed in _run to C and C0."""

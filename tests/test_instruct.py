@@ -142,6 +142,26 @@ def test_missing_child_file_is_one_line_exit_2(tmp_path, capsys):
     assert "no such child file" in capsys.readouterr().err
 
 
+def test_the_configurations_words_section_reaches_the_loaded_child(child_file, tmp_path, capsys, monkeypatch):
+    """`seriate instruct --config FILE`: the child is loaded with the file's [words] parameters
+    (it was loaded with the defaults whatever the file said)."""
+    from seriate.errors import SeriateError
+    from seriate.words import learner as learner_module
+
+    seen = []
+
+    def load(path, cfg):
+        seen.append(cfg)
+        raise SeriateError("stopped after loading")
+
+    monkeypatch.setattr(learner_module.WordLearner, "load", staticmethod(load))
+    toml = tmp_path / "c.toml"
+    toml.write_text("[words]\neta = 0.07\n")
+    assert exit_code(["instruct", "--child", str(child_file), "look at the red cup", "--config", str(toml)]) == 2
+    assert "stopped after loading" in capsys.readouterr().err
+    assert len(seen) == 1 and seen[0].eta == 0.07
+
+
 # -- issue 16's acceptance (10 narrated 5-cup demonstrations, 50 new layouts, ~6 min): SERIATE_ACCEPTANCE=1
 TRAIN_SEEDS = range(100, 110)  # the demonstrations (strategies in turn: seriation, pairing, pot, subassembly)
 # the look test's layouts, never tuned on (tuning: demonstrations 900-909, layouts 900-909). Used so

@@ -254,18 +254,17 @@ def _named_units(parsed, table) -> list:
 def run(args) -> int:
     from ..errors import SeriateError
     from ..speech.instruction import LOOK_AFTER
-    from ..words.config import WordsConfig
     from ..words.learner import WordLearner
 
     if not Path(args.child).exists():
         raise SeriateError(f"--child {args.child}: no such child file (grow one with seriate demo --child FILE)")
-    learner = WordLearner.load(args.child, WordsConfig())
+    cfg = instruction_config(args.config, args.seed, args.cups, args.source)
+    learner = WordLearner.load(args.child, cfg.words)  # the configuration's [words] parameters
     folder = None
     if args.out:
         from ..outpath import output_folder
 
         folder = output_folder(args.out, "output folder")
-    cfg = instruction_config(args.config, args.seed, args.cups, args.source)
     seed = cfg.world.seed
     from ..speech.goal import is_put
     from ..speech.instruction import sentence_words

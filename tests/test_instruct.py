@@ -116,6 +116,28 @@ def exit_code(argv) -> int:
         return exc.code
 
 
+def refused_before_acting(monkeypatch, capsys, tmp_path, argv, message, looks=None) -> None:
+    """`seriate instruct --child ARGV... --cups 3 --out DIR` is refused: exit 2, one line holding
+    ``message``, the arm never acts (episode.imitate fails the test) and nothing is written;
+    ``looks``: whether the child looked first (its eyes were needed), when not None."""
+    import seriate.episode
+    import seriate.speech.instruction as instruction
+
+    def no_imitation(*a, **k):
+        raise AssertionError("the child acted")
+    monkeypatch.setattr(seriate.episode, "imitate", no_imitation)
+    looked = []
+    real = instruction.reach_frames
+    monkeypatch.setattr(instruction, "reach_frames", lambda *a, **k: looked.append(1) or real(*a, **k))
+    out = tmp_path / "run"
+    assert exit_code(["instruct", "--child", *argv, "--cups", "3", "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+    assert not out.exists()
+    if looks is not None:
+        assert bool(looked) == looks
+
+
 def _copy(L):
     import copy
 
@@ -208,14 +230,19 @@ def taught_put_child(strength=0.3, unlearned=()):
         L.A[0, L.words.index(w)] = 0.1
         L._m[0, L.words.index(w)] = 1.0
         L._B[0, L.words.index(w)] = CUP_UNITS.mean(axis=0)
-    if unlearned:
-        keep = [w for w in L.words if w not in unlearned]
-        M = WordLearner(L.cfg, tuple(L.object_ids), 1, tuple(keep))
-        rows = [L.words.index(w) for w in keep]
-        M.A[0], M._m[0], M._B[0] = L.A[0][rows], L.m[0][rows], L.B[0][rows]
-        M._m0[0], M._B0[0] = L.m0[0], L.B0[0]
-        L = M
-    return L
+    return without_words(L, unlearned)
+
+
+def without_words(L, unlearned=()):
+    """The hand-built child ``L`` as if it had never heard the words ``unlearned``."""
+    if not unlearned:
+        return L
+    keep = [w for w in L.words if w not in unlearned]
+    M = WordLearner(L.cfg, tuple(L.object_ids), 1, tuple(keep))
+    rows = [L.words.index(w) for w in keep]
+    M.A[0], M._m[0], M._B[0] = L.A[0][rows], L.m[0][rows], L.B[0][rows]
+    M._m0[0], M._B0[0] = L.m0[0], L.B0[0]
+    return M
 
 
 _V_E = None
@@ -304,20 +331,7 @@ def test_put_bad_input_is_one_line_exit_2_and_nothing_moves(put_child_file, tmp_
                                                               sentence, message, looks):
     """Bad input: one line, exit 2, the arm never acts and nothing is written; what the table can
     check is refused before any scene is built, what needs the child's eyes after it has looked."""
-    import seriate.episode
-    import seriate.speech.instruction as instruction
-
-    def no_imitation(*a, **k):
-        raise AssertionError("the child acted")
-    monkeypatch.setattr(seriate.episode, "imitate", no_imitation)
-    looked = []
-    real = instruction.reach_frames
-    monkeypatch.setattr(instruction, "reach_frames", lambda *a, **k: looked.append(1) or real(*a, **k))
-    out = tmp_path / "run"
-    assert exit_code(["instruct", "--child", str(put_child_file), sentence, "--cups", "3", "--out", str(out)]) == 2
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], lines
-    assert bool(looked) == looks and not out.exists()
+    refused_before_acting(monkeypatch, capsys, tmp_path, [str(put_child_file), sentence], message, looks)
 
 
 def test_put_the_named_cup_in_the_named_cup_with_the_arm(put_child_file, tmp_path, capsys):

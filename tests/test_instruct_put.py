@@ -18,8 +18,8 @@ from seriate.speech.instruction import InstructionError, sentence_words, table_o
 from seriate.words.config import WordsConfig
 from seriate.words.learner import WordLearner
 
-from test_instruct import (CUPS, TRAIN_SEEDS, acceptance_child, cup_V_E, exit_code, seeds_from_env,
-                           taught_put_child)
+from test_instruct import (CUPS, TRAIN_SEEDS, acceptance_child, cup_V_E, refused_before_acting,
+                           seeds_from_env, taught_put_child, without_words)
 import test_instruct
 
 
@@ -31,14 +31,7 @@ def taught_conj_child(unlearned=()):
     L.A[0, k] = 0.1
     L._m[0, k] = 1.0
     L._B[0, k] = test_instruct.CUP_UNITS.mean(axis=0)
-    if unlearned:
-        keep = [w for w in L.words if w not in unlearned]
-        M = WordLearner(L.cfg, tuple(L.object_ids), 1, tuple(keep))
-        rows = [L.words.index(w) for w in keep]
-        M.A[0], M._m[0], M._B[0] = L.A[0][rows], L.m[0][rows], L.B[0][rows]
-        M._m0[0], M._B0[0] = L.m0[0], L.B0[0]
-        L = M
-    return L
+    return without_words(L, unlearned)
 
 
 # -- the grammar reads back what the caretaker says -------------------------------------------------
@@ -156,24 +149,11 @@ def conj_child_file(tmp_path):
 ])
 def test_conjunction_bad_input_is_one_line_exit_2_and_nothing_moves(conj_child_file, tmp_path, capsys, monkeypatch,
                                                                       sentence, message, looks, child):
-    import seriate.episode
-    import seriate.speech.instruction as instruction
-
-    def no_imitation(*a, **k):
-        raise AssertionError("the child acted")
-    monkeypatch.setattr(seriate.episode, "imitate", no_imitation)
-    looked = []
-    real = instruction.reach_frames
-    monkeypatch.setattr(instruction, "reach_frames", lambda *a, **k: looked.append(1) or real(*a, **k))
     path = conj_child_file
     if child == "put":
         path = tmp_path / "put_child.json"
         taught_put_child().save(path)
-    out = tmp_path / "run"
-    assert exit_code(["instruct", "--child", str(path), sentence, "--cups", "3", "--out", str(out)]) == 2
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], lines
-    assert bool(looked) == looks and not out.exists()
+    refused_before_acting(monkeypatch, capsys, tmp_path, [str(path), sentence], message, looks)
 
 
 # -- end to end: the arm builds the pot the sentence names, judged from the world -------------------
@@ -308,16 +288,7 @@ def rel_child_file(tmp_path):
 ])
 def test_several_sentences_bad_input_is_one_line_exit_2_and_nothing_moves(rel_child_file, tmp_path, capsys,
                                                                             monkeypatch, argv, message):
-    import seriate.episode
-
-    def no_imitation(*a, **k):
-        raise AssertionError("the child acted")
-    monkeypatch.setattr(seriate.episode, "imitate", no_imitation)
-    out = tmp_path / "run"
-    assert exit_code(["instruct", "--child", str(rel_child_file), *argv, "--cups", "3", "--out", str(out)]) == 2
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], lines
-    assert not out.exists()
+    refused_before_acting(monkeypatch, capsys, tmp_path, [str(rel_child_file), *argv], message)
 
 
 def test_put_a_cup_in_a_cup_then_that_unit_in_a_third_with_the_arm(rel_child_file, tmp_path, capsys):

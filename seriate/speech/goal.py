@@ -49,10 +49,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .describer import FRAME_WORDS
-from .grammar import CupView
+from .grammar import AND, IN, IT, PUT, WITH, CupView, ParseError, parse_put
 from .instruction import InstructionError, check_phrase, named_cup
 
-PUT, IN, AND, WITH, IT = "put", "in", "and", "with", "it"
 LINKS = (1.0, 1.0, 1.0, 1.0)  # visible->shape, shape->grasp, grasp->carry, carry->nest (normalised)
 
 
@@ -80,8 +79,6 @@ def put_units(words: tuple[str, ...], first: bool = True):
     """(units, recipient phrase) of a put sentence, each unit a tuple of phrases (a cup, or a
     relative clause's head then the cups inside it); InstructionError for a sentence of another
     form, and for a relative clause in a first sentence (on a new table no cup holds another)."""
-    from .grammar import ParseError, parse_put
-
     try:
         parsed = parse_put(words)
     except ParseError as exc:
